@@ -1,0 +1,42 @@
+//! # gesticam-core
+//!
+//! The part of gesticam that runs on the camera board: `#![no_std]`, no allocator, fixed
+//! capacities, and the same bits on a Cortex-M4F as on the x86 host.
+//!
+//! The modules follow the thesis pipeline, one stage each; data flows one way, and only the
+//! pipeline wires stages together:
+//!
+//! | stage | module | what it guarantees |
+//! |---|---|---|
+//! | frames | [`image`] | a view that passed `new` never indexes out of bounds |
+//! | cameras | [`camera`] | projection and back-projection of a validated rig never divide by zero |
+//! | arm model | [`kinematics`] | FK is total; IK returns a typed error for unreachable targets |
+//! | particles | [`particles`] | weights are finite, non-negative and sum to one after `normalize` |
+//! | test vectors | [`vectors`] | one wire format read by core tests, the host and the board |
+//!
+//! ## Numbers
+//! Geometry, particles and networks are `f32`. Every transcendental function is called through
+//! [`libm`] explicitly (never `std`'s, which links glibc on the host and would make host and board
+//! disagree), so a result computed on the host is bit-identical to the board's. `+ − × ÷` and
+//! `sqrt` are IEEE-754 exact on both. Fixed-point values say their format in their names
+//! (`weight_q16`), lengths their unit (`len_mm`), angles theirs (`angle_rad`).
+//!
+//! ## Errors
+//! Every operation that can fail on input returns a small error enum of its own, with `Display`,
+//! `core::error::Error` and (feature `defmt`) `defmt::Format`. Nothing in this crate panics on
+//! input: `unwrap`, `expect` and `panic!` are denied outside tests.
+#![no_std]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
+#[cfg(test)]
+extern crate std;
+
+pub mod camera;
+pub mod image;
+pub mod kinematics;
+pub mod math;
+pub mod particles;
+pub mod vectors;

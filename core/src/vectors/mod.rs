@@ -1,0 +1,476 @@
+//! Test vectors: one binary format, one set of files, three consumers — core's unit tests, the
+//! host's integration tests and the emulated board (firmware-sim).
+//!
+//! A vector is `(group, input bytes, expected output bytes)`. Each group has an encoder for its
+//! input (used by the host command that generates the file, `gesticam vectors generate`) and a
+//! `compute` that decodes the input, runs the stage and encodes the output. The expected output
+//! was computed by the host build of this crate; any other build recomputes it and compares.
+//! Every group in this file is compared **bit for bit** (tolerance: exact).
+//!
+//! ## File layout (little-endian)
+//! ```text
+//! header:  magic "GCVT" | version u16 | reserved u16 | total_len u32 | records u32
+//! record:  group u16 | input_len u32 | output_len u32 | input | output
+//! ```
+//! Guarantees: [`VectorFile::parse`] checks the header and every record's bounds once; iterating
+//! afterwards cannot read outside the buffer. `compute` never panics on any input bytes: a short
+//! or malformed input is [`VectorError::Truncated`] / [`VectorError::BadInput`].
+//!
+//! ## Adding a group
+//! Add a variant to [`Group`] (and its row in [`Group::ALL`]), a file here with `encode_…` and
+//! `compute`, one match arm in [`compute`], and a generator in the host's `vectors` module.
+
+use core::fmt;
+
+pub mod camera;
+pub mod kinematics;
+pub mod particles;
+
+/// Magic bytes of a vector file.
+pub const MAGIC: [u8; 4] = *b"GCVT";
+/// Format version of the vector file.
+pub const VERSION: u16 = 1;
+/// Header size in bytes.
+pub const HEADER_LEN: usize = 16;
+/// Record header size in bytes.
+pub const RECORD_HEADER_LEN: usize = 10;
+
+/// Errors reading a vector file or computing a vector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum VectorError {
+    /// The file does not start with [`MAGIC`].
+    BadMagic,
+    /// Another format version.
+    Version(u16),
+    /// A length field points past the end of the buffer (or an input is short).
+    Truncated,
+    /// An input decodes to values the group cannot use.
+    BadInput,
+    /// The output buffer is too small.
+    OutputFull,
+    /// A group id this build does not know.
+    UnknownGroup(u16),
+}
+
+impl fmt::Display for VectorError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            VectorError::BadMagic => write!(f, "not a gesticam vector file (bad magic)"),
+            VectorError::Version(v) => write!(f, "vector file version {v}, expected {VERSION}"),
+            VectorError::Truncated => write!(f, "vector file or input truncated"),
+            VectorError::BadInput => write!(f, "vector input is malformed"),
+            VectorError::OutputFull => write!(f, "vector output buffer too small"),
+            VectorError::UnknownGroup(g) => write!(f, "unknown vector group {g}"),
+        }
+    }
+}
+
+impl core::error::Error for VectorError {}
+
+/// The vector groups.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[repr(u16)]
+pub enum Group {
+    /// World points through a camera to pixels.
+    CameraProject = 1,
+    /// Pixels to undistorted pixels and world rays.
+    CameraUnproject = 2,
+    /// Forward kinematics of the DH arm.
+    KinematicsForward = 3,
+    /// Inverse kinematics with swivel angle.
+    KinematicsInverse = 4,
+    /// Normalise, ESS, resampling and jitter of a particle set.
+    Particles = 5,
+}
+
+impl Group {
+    /// Every group, in file order.
+    pub const ALL: [Group; 5] = [
+        Group::CameraProject,
+        Group::CameraUnproject,
+        Group::KinematicsForward,
+        Group::KinematicsInverse,
+        Group::Particles,
+    ];
+    /// The group's id in the file.
+    pub const fn id(self) -> u16 {
+        self as u16
+    }
+    /// The group of an id.
+    pub fn from_id(id: u16) -> Option<Group> {
+        Group::ALL.into_iter().find(|g| g.id() == id)
+    }
+    /// A short name for reports.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Group::CameraProject => "camera.project",
+            Group::CameraUnproject => "camera.unproject",
+            Group::KinematicsForward => "kinematics.forward",
+            Group::KinematicsInverse => "kinematics.inverse",
+            Group::Particles => "particles",
+        }
+    }
+}
+
+/// Decodes the input of a vector of `group`, runs the stage, writes the output into `out`, and
+/// returns the number of bytes written.
+pub fn compute(group: u16, input: &[u8], out: &mut [u8]) -> Result<usize, VectorError> {
+    let mut r = Reader::new(input);
+    let mut w = Writer::new(out);
+    match Group::from_id(group).ok_or(VectorError::UnknownGroup(group))? {
+        Group::CameraProject => camera::compute_project(&mut r, &mut w)?,
+        Group::CameraUnproject => camera::compute_unproject(&mut r, &mut w)?,
+        Group::KinematicsForward => kinematics::compute_forward(&mut r, &mut w)?,
+        Group::KinematicsInverse => kinematics::compute_inverse(&mut r, &mut w)?,
+        Group::Particles => particles::compute(&mut r, &mut w)?,
+    }
+    if !r.is_empty() {
+        return Err(VectorError::BadInput);
+    }
+    Ok(w.len())
+}
+
+/// A little-endian reader over a byte slice; every read is bounds-checked.
+#[derive(Debug)]
+pub struct Reader<'a> {
+    buf: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Reader<'a> {
+    /// Reads `buf` from the start.
+    pub fn new(buf: &'a [u8]) -> Self {
+        Reader { buf, pos: 0 }
+    }
+    /// True when everything was read.
+    pub fn is_empty(&self) -> bool {
+        self.pos >= self.buf.len()
+    }
+    /// The next `n` bytes.
+    pub fn bytes(&mut self, n: usize) -> Result<&'a [u8], VectorError> {
+        let end = self.pos.checked_add(n).ok_or(VectorError::Truncated)?;
+        let s = self.buf.get(self.pos..end).ok_or(VectorError::Truncated)?;
+        self.pos = end;
+        Ok(s)
+    }
+    fn array<const K: usize>(&mut self) -> Result<[u8; K], VectorError> {
+        let mut a = [0u8; K];
+        a.copy_from_slice(self.bytes(K)?);
+        Ok(a)
+    }
+    /// A `u8`.
+    pub fn u8(&mut self) -> Result<u8, VectorError> {
+        Ok(self.array::<1>()?[0])
+    }
+    /// A `u16`.
+    pub fn u16(&mut self) -> Result<u16, VectorError> {
+        Ok(u16::from_le_bytes(self.array()?))
+    }
+    /// A `u32`.
+    pub fn u32(&mut self) -> Result<u32, VectorError> {
+        Ok(u32::from_le_bytes(self.array()?))
+    }
+    /// A `u64`.
+    pub fn u64(&mut self) -> Result<u64, VectorError> {
+        Ok(u64::from_le_bytes(self.array()?))
+    }
+    /// An `f32` (bit pattern preserved).
+    pub fn f32(&mut self) -> Result<f32, VectorError> {
+        Ok(f32::from_bits(self.u32()?))
+    }
+    /// `K` consecutive `f32`.
+    pub fn f32s<const K: usize>(&mut self) -> Result<[f32; K], VectorError> {
+        let mut a = [0.0f32; K];
+        for x in a.iter_mut() {
+            *x = self.f32()?;
+        }
+        Ok(a)
+    }
+}
+
+/// A little-endian writer into a caller-lent buffer; a write that does not fit is
+/// [`VectorError::OutputFull`].
+#[derive(Debug)]
+pub struct Writer<'a> {
+    buf: &'a mut [u8],
+    pos: usize,
+}
+
+impl<'a> Writer<'a> {
+    /// Writes into `buf` from the start.
+    pub fn new(buf: &'a mut [u8]) -> Self {
+        Writer { buf, pos: 0 }
+    }
+    /// Bytes written so far.
+    pub fn len(&self) -> usize {
+        self.pos
+    }
+    /// True when nothing was written.
+    pub fn is_empty(&self) -> bool {
+        self.pos == 0
+    }
+    /// The bytes written so far.
+    pub fn written(&self) -> &[u8] {
+        self.buf.get(..self.pos).unwrap_or(&[])
+    }
+    /// Appends raw bytes.
+    pub fn bytes(&mut self, b: &[u8]) -> Result<(), VectorError> {
+        let end = self.pos.checked_add(b.len()).ok_or(VectorError::OutputFull)?;
+        self.buf
+            .get_mut(self.pos..end)
+            .ok_or(VectorError::OutputFull)?
+            .copy_from_slice(b);
+        self.pos = end;
+        Ok(())
+    }
+    /// Appends a `u8`.
+    pub fn u8(&mut self, v: u8) -> Result<(), VectorError> {
+        self.bytes(&[v])
+    }
+    /// Appends a `u16`.
+    pub fn u16(&mut self, v: u16) -> Result<(), VectorError> {
+        self.bytes(&v.to_le_bytes())
+    }
+    /// Appends a `u32`.
+    pub fn u32(&mut self, v: u32) -> Result<(), VectorError> {
+        self.bytes(&v.to_le_bytes())
+    }
+    /// Appends a `u64`.
+    pub fn u64(&mut self, v: u64) -> Result<(), VectorError> {
+        self.bytes(&v.to_le_bytes())
+    }
+    /// Appends an `f32` bit pattern.
+    pub fn f32(&mut self, v: f32) -> Result<(), VectorError> {
+        self.u32(v.to_bits())
+    }
+    /// Appends several `f32`.
+    pub fn f32s(&mut self, v: &[f32]) -> Result<(), VectorError> {
+        v.iter().try_for_each(|&x| self.f32(x))
+    }
+}
+
+/// One vector of a file.
+#[derive(Clone, Copy, Debug)]
+pub struct Record<'a> {
+    /// Group id.
+    pub group: u16,
+    /// Input bytes.
+    pub input: &'a [u8],
+    /// Output computed by the host build.
+    pub expected: &'a [u8],
+}
+
+/// A validated vector file.
+#[derive(Clone, Copy, Debug)]
+pub struct VectorFile<'a> {
+    body: &'a [u8],
+    records: u32,
+}
+
+impl<'a> VectorFile<'a> {
+    /// Checks the header and that every record lies inside `bytes`. `bytes` may be longer than
+    /// the file (the board hands over a whole RAM window); `total_len` bounds it.
+    pub fn parse(bytes: &'a [u8]) -> Result<Self, VectorError> {
+        let mut r = Reader::new(bytes);
+        if r.bytes(4).map_err(|_| VectorError::BadMagic)? != MAGIC {
+            return Err(VectorError::BadMagic);
+        }
+        let version = r.u16()?;
+        if version != VERSION {
+            return Err(VectorError::Version(version));
+        }
+        let _reserved = r.u16()?;
+        let total = r.u32()? as usize;
+        let records = r.u32()?;
+        let file = bytes.get(..total).ok_or(VectorError::Truncated)?;
+        let body = file.get(HEADER_LEN..).ok_or(VectorError::Truncated)?;
+        let vf = VectorFile { body, records };
+        let mut n = 0u32;
+        let mut it = vf.iter_checked();
+        while let Some(rec) = it.next() {
+            rec?;
+            n += 1;
+        }
+        if n != records || !it.r.is_empty() {
+            return Err(VectorError::Truncated);
+        }
+        Ok(vf)
+    }
+    /// Number of records.
+    pub fn len(&self) -> u32 {
+        self.records
+    }
+    /// True when the file holds no records.
+    pub fn is_empty(&self) -> bool {
+        self.records == 0
+    }
+    fn iter_checked(&self) -> RecordIter<'a> {
+        RecordIter {
+            r: Reader::new(self.body),
+            left: self.records,
+        }
+    }
+    /// The records, in file order (already validated by `parse`).
+    pub fn records(&self) -> impl Iterator<Item = Record<'a>> + 'a {
+        self.iter_checked().map_while(Result::ok)
+    }
+}
+
+struct RecordIter<'a> {
+    r: Reader<'a>,
+    left: u32,
+}
+
+impl<'a> Iterator for RecordIter<'a> {
+    type Item = Result<Record<'a>, VectorError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.left == 0 {
+            return None;
+        }
+        self.left -= 1;
+        let mut one = || -> Result<Record<'a>, VectorError> {
+            let group = self.r.u16()?;
+            let il = self.r.u32()? as usize;
+            let ol = self.r.u32()? as usize;
+            let input = self.r.bytes(il)?;
+            let expected = self.r.bytes(ol)?;
+            Ok(Record {
+                group,
+                input,
+                expected,
+            })
+        };
+        Some(one())
+    }
+}
+
+/// The outcome of checking every vector of one group.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct GroupReport {
+    /// Group id.
+    pub group: u16,
+    /// Vectors of this group.
+    pub vectors: u32,
+    /// Vectors whose recomputed output equals the expected bytes.
+    pub identical: u32,
+    /// Vectors whose compute failed (counted as not identical).
+    pub errors: u32,
+    /// Time spent in `compute` for this group, in the caller's clock units.
+    pub clock: u64,
+}
+
+/// Recomputes every vector in `file` and calls `report` once per group, in order of first
+/// appearance (records of a group need not be adjacent). `clock` is read around each compute
+/// (the board passes a tick counter, the host nanoseconds); `scratch` receives outputs.
+/// Returns `(vectors, identical)` over the whole file.
+pub fn check_all(
+    file: &VectorFile<'_>,
+    scratch: &mut [u8],
+    mut clock: impl FnMut() -> u64,
+    mut report: impl FnMut(&GroupReport),
+) -> (u32, u32) {
+    let mut total = (0u32, 0u32);
+    for g in Group::ALL
+        .iter()
+        .map(|g| g.id())
+        .chain(file.records().map(|r| r.group).filter(|id| Group::from_id(*id).is_none()))
+    {
+        let mut rep = GroupReport {
+            group: g,
+            ..GroupReport::default()
+        };
+        for rec in file.records().filter(|r| r.group == g) {
+            rep.vectors += 1;
+            let t0 = clock();
+            let res = compute(rec.group, rec.input, scratch);
+            rep.clock += clock().wrapping_sub(t0);
+            match res {
+                Ok(n) if scratch.get(..n) == Some(rec.expected) => rep.identical += 1,
+                Ok(_) => {}
+                Err(_) => rep.errors += 1,
+            }
+        }
+        if rep.vectors > 0 {
+            total.0 += rep.vectors;
+            total.1 += rep.identical;
+            report(&rep);
+        }
+    }
+    total
+}
+
+/// Writes a vector-file header for `records` records and `total_len` bytes into `out[..16]`.
+pub fn write_header(out: &mut Writer<'_>, total_len: u32, records: u32) -> Result<(), VectorError> {
+    out.bytes(&MAGIC)?;
+    out.u16(VERSION)?;
+    out.u16(0)?;
+    out.u32(total_len)?;
+    out.u32(records)
+}
+
+/// Writes one record header; the caller appends `input` and `output`.
+pub fn write_record(out: &mut Writer<'_>, group: u16, input: &[u8], output: &[u8]) -> Result<(), VectorError> {
+    out.u16(group)?;
+    out.u32(u32::try_from(input.len()).map_err(|_| VectorError::OutputFull)?)?;
+    out.u32(u32::try_from(output.len()).map_err(|_| VectorError::OutputFull)?)?;
+    out.bytes(input)?;
+    out.bytes(output)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The committed vectors, as every consumer reads them.
+    const FILE: &[u8] = include_bytes!("../../../tests/vectors/core.gcv");
+
+    #[test]
+    fn committed_vectors_recompute_identically() {
+        let f = VectorFile::parse(FILE).unwrap();
+        assert!(f.len() > 0);
+        let mut scratch = std::vec![0u8; 1 << 20];
+        let mut groups = 0;
+        let (n, same) = check_all(&f, &mut scratch, || 0, |r| {
+            groups += 1;
+            assert_eq!(r.identical, r.vectors, "group {} differs", r.group);
+        });
+        assert_eq!(n, same);
+        assert_eq!(groups, Group::ALL.len(), "every group has vectors");
+    }
+
+    #[test]
+    fn corrupted_files_are_refused_or_detected() {
+        assert_eq!(VectorFile::parse(b"nope").unwrap_err(), VectorError::BadMagic);
+        assert_eq!(
+            VectorFile::parse(&FILE[..FILE.len() - 1]).unwrap_err(),
+            VectorError::Truncated
+        );
+        let mut v = FILE.to_vec();
+        v[4] = 9;
+        assert_eq!(VectorFile::parse(&v).unwrap_err(), VectorError::Version(9));
+        // flip one bit of the last expected output byte: parse succeeds, the check sees it
+        let mut v = FILE.to_vec();
+        let last = v.len() - 1;
+        v[last] ^= 1;
+        let f = VectorFile::parse(&v).unwrap();
+        let mut scratch = std::vec![0u8; 1 << 20];
+        let (n, same) = check_all(&f, &mut scratch, || 0, |_| {});
+        assert_eq!(same + 1, n);
+    }
+
+    #[test]
+    fn compute_survives_garbage() {
+        let mut out = [0u8; 4096];
+        for g in Group::ALL {
+            for len in [0usize, 1, 7, 64, 300] {
+                let junk: std::vec::Vec<u8> = (0..len).map(|i| (i * 37 + 11) as u8).collect();
+                let _ = compute(g.id(), &junk, &mut out);
+            }
+        }
+        assert_eq!(compute(999, &[], &mut out), Err(VectorError::UnknownGroup(999)));
+    }
+}

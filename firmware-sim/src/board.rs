@@ -1,0 +1,80 @@
+//! The board side: reset entry, SysTick instruction clock, semihosting output and exit.
+#![allow(unsafe_code)]
+
+use core::sync::atomic::{AtomicU32, Ordering};
+use cortex_m::peripheral::{SCB, SYST, syst::SystClkSource};
+use cortex_m_rt::{ExceptionFrame, entry, exception};
+use cortex_m_semihosting::hprintln;
+use gesticam_firmware_sim::{ClockUnit, EXIT_FAULT, EXIT_PANIC, run};
+
+/// Where the runner places the vector file (`-device loader,file=…,addr=0x20200000`).
+pub const VECTORS_ADDR: usize = 0x2020_0000;
+/// The RAM window reserved for it (see `memory.x`).
+pub const VECTORS_MAX: usize = 0x0020_0000;
+/// Output scratch for one vector.
+const SCRATCH: usize = 64 * 1024;
+
+static WRAPS: AtomicU32 = AtomicU32::new(0);
+
+/// Semihosting `SYS_EXIT_EXTENDED`: QEMU exits with `code`.
+fn exit(code: u32) -> ! {
+    let block: [usize; 2] = [0x20026, code as usize]; // ADP_Stopped_ApplicationExit
+    loop {
+        // SAFETY: a semihosting call with a valid parameter block.
+        unsafe {
+            cortex_m_semihosting::syscall(0x20, &block);
+        }
+    }
+}
+
+#[exception]
+fn SysTick() {
+    WRAPS.fetch_add(1, Ordering::Relaxed);
+}
+
+#[exception]
+unsafe fn HardFault(ef: &ExceptionFrame) -> ! {
+    hprintln!("hard fault at pc {:#010x}", ef.pc());
+    exit(EXIT_FAULT)
+}
+
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
+    hprintln!("panic: {}", info);
+    exit(EXIT_PANIC)
+}
+
+/// SysTick ticks since start, 24-bit counter extended by the wrap count.
+fn ticks() -> u64 {
+    cortex_m::interrupt::free(|_| {
+        let mut wraps = WRAPS.load(Ordering::Relaxed) as u64;
+        let cvr = SYST::get_current();
+        // A wrap whose interrupt is still pending (we are in a critical section): the counter
+        // has just reloaded, so count it.
+        if SCB::is_pendst_pending() && cvr > 0x80_0000 {
+            wraps += 1;
+        }
+        (wraps << 24) | u64::from(0xFF_FFFF - cvr)
+    })
+}
+
+#[entry]
+fn main() -> ! {
+    let Some(mut cp) = cortex_m::Peripherals::take() else {
+        exit(EXIT_PANIC)
+    };
+    cp.SYST.set_clock_source(SystClkSource::Core);
+    cp.SYST.set_reload(0xFF_FFFF);
+    cp.SYST.clear_current();
+    cp.SYST.enable_interrupt();
+    cp.SYST.enable_counter();
+
+    // SAFETY: the runner loads the vector file into this RAM window, which memory.x keeps out
+    // of the program's RAM; nothing writes it.
+    let bytes = unsafe { core::slice::from_raw_parts(VECTORS_ADDR as *const u8, VECTORS_MAX) };
+    let Some(scratch) = cortex_m::singleton!(: [u8; SCRATCH] = [0; SCRATCH]) else {
+        exit(EXIT_PANIC)
+    };
+    let code = run(bytes, scratch, ticks, ClockUnit::QemuTicks, |a| hprintln!("{}", a));
+    exit(code)
+}

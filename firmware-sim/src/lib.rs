@@ -1,0 +1,69 @@
+//! The equivalence run shared by the emulated board and the host build of firmware-sim: parse a
+//! vector file, recompute every vector with `gesticam-core`, compare bit for bit, print one line
+//! per group, and decide the exit status.
+#![no_std]
+
+use core::fmt;
+use gesticam_core::vectors::{Group, VectorFile, check_all};
+
+/// Every vector identical.
+pub const EXIT_IDENTICAL: u32 = 0;
+/// A panic (core never panics on input; this means a bug).
+pub const EXIT_PANIC: u32 = 1;
+/// At least one vector differs or failed to compute.
+pub const EXIT_MISMATCH: u32 = 2;
+/// A hard fault on the board.
+pub const EXIT_FAULT: u32 = 3;
+/// The vector file is missing or malformed.
+pub const EXIT_BAD_FILE: u32 = 4;
+
+/// How a clock reading converts to what the summary reports.
+#[derive(Clone, Copy, Debug)]
+pub enum ClockUnit {
+    /// SysTick ticks under QEMU `-icount shift=0`: 1 ns of virtual time per instruction, SysTick
+    /// at 25 MHz, so one tick is 40 instructions.
+    QemuTicks,
+    /// Host nanoseconds.
+    Nanos,
+}
+
+/// Runs every vector in `bytes`, printing through `out`; returns the exit status.
+pub fn run(
+    bytes: &[u8],
+    scratch: &mut [u8],
+    clock: impl FnMut() -> u64,
+    unit: ClockUnit,
+    mut out: impl FnMut(fmt::Arguments<'_>),
+) -> u32 {
+    let file = match VectorFile::parse(bytes) {
+        Ok(f) => f,
+        Err(e) => {
+            out(format_args!("vector file rejected: {e}"));
+            return EXIT_BAD_FILE;
+        }
+    };
+    let (n, same) = check_all(&file, scratch, clock, |r| {
+        let name = Group::from_id(r.group).map_or("unknown", |g| g.name());
+        let verdict = if r.identical == r.vectors { "identical" } else { "MISMATCH" };
+        match unit {
+            ClockUnit::QemuTicks => out(format_args!(
+                "{name:<20} {verdict:<9} vectors {:>4} identical {:>4} errors {} instructions {}",
+                r.vectors,
+                r.identical,
+                r.errors,
+                r.clock * 40
+            )),
+            ClockUnit::Nanos => out(format_args!(
+                "{name:<20} {verdict:<9} vectors {:>4} identical {:>4} errors {} host_ns {}",
+                r.vectors, r.identical, r.errors, r.clock
+            )),
+        }
+    });
+    if n == same && n > 0 {
+        out(format_args!("all {n} vectors identical"));
+        EXIT_IDENTICAL
+    } else {
+        out(format_args!("{} of {n} vectors differ", n - same));
+        EXIT_MISMATCH
+    }
+}

@@ -1,0 +1,17 @@
+//! # gesticam-host
+//!
+//! The host side of gesticam: the `gesticam` command and the library behind it. It reads files,
+//! keeps clocks and threads, and feeds [`gesticam_core`] — which knows none of these — with
+//! validated data.
+//!
+//! - [`data`]: where the shared real data sets are (`GESTICAM_DATA`) and how tests skip or fail
+//!   when they are missing.
+//! - [`msrc12`]: the one loader of MSRC-12 Kinect recordings (`.csv`, `.csv.gz`, `.tagstream`).
+//! - [`torso`]: arm points of a skeleton in the kinematic base frame of each arm.
+//! - [`vectors`]: the generator of the shared test vectors (`gesticam vectors generate`).
+#![deny(clippy::unwrap_used, clippy::expect_used)]
+
+pub mod data;
+pub mod msrc12;
+pub mod torso;
+pub mod vectors;

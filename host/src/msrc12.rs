@@ -1,0 +1,300 @@
+//! The MSRC-12 Kinect gesture recordings (Fothergill et al., CHI 2012): one loader for the
+//! skeleton CSV (plain or gzip) and the `.tagstream` action points.
+//!
+//! CSV: space separated, 81 columns — a timestamp, then 20 joints × `(x, y, z, w)` in metres at
+//! 30 Hz in Kinect v1 order. Rows whose joints are all zero carry no skeleton; they are kept as
+//! frames with `skeleton: None` (gaps, not zeros).
+//!
+//! Tagstream: header `XQPCTick;Tag`, then `TICK;G<n> <name>`. A tick maps onto the CSV clock by
+//! `t = (tick·1000 + 49875/2) / 49875` (integer division); the tag belongs to the frame with the
+//! nearest timestamp.
+
+use std::fmt;
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+
+/// Joints per skeleton.
+pub const JOINTS: usize = 20;
+/// Kinect v1 joint indices.
+pub mod joint {
+    /// Hip centre.
+    pub const HIP_CENTER: usize = 0;
+    /// Spine.
+    pub const SPINE: usize = 1;
+    /// Shoulder centre.
+    pub const SHOULDER_CENTER: usize = 2;
+    /// Head.
+    pub const HEAD: usize = 3;
+    /// Left shoulder.
+    pub const SHOULDER_L: usize = 4;
+    /// Left elbow.
+    pub const ELBOW_L: usize = 5;
+    /// Left wrist.
+    pub const WRIST_L: usize = 6;
+    /// Left hand.
+    pub const HAND_L: usize = 7;
+    /// Right shoulder.
+    pub const SHOULDER_R: usize = 8;
+    /// Right elbow.
+    pub const ELBOW_R: usize = 9;
+    /// Right wrist.
+    pub const WRIST_R: usize = 10;
+    /// Right hand.
+    pub const HAND_R: usize = 11;
+}
+
+/// An error reading an MSRC-12 file, naming the file and the line.
+#[derive(Debug)]
+pub struct LoadError {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based line, when the problem is in one.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub what: String,
+}
+
+impl fmt::Display for LoadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(l) => write!(f, "{}:{}: {}", self.path.display(), l, self.what),
+            None => write!(f, "{}: {}", self.path.display(), self.what),
+        }
+    }
+}
+
+impl std::error::Error for LoadError {}
+
+/// One CSV row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    /// Timestamp on the recording's clock (≈ 33,000 units per frame).
+    pub time: u64,
+    /// Joint positions `[x, y, z]` in metres, or `None` for a row without a skeleton.
+    pub skeleton: Option<[[f32; 3]; JOINTS]>,
+}
+
+/// One action point of a tagstream.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Tag {
+    /// Gesture number 1..=12.
+    pub gesture: u8,
+    /// The tick converted to the CSV clock.
+    pub time: u64,
+}
+
+fn err(path: &Path, line: Option<usize>, what: impl Into<String>) -> LoadError {
+    LoadError {
+        path: path.to_path_buf(),
+        line,
+        what: what.into(),
+    }
+}
+
+fn open(path: &Path) -> Result<Box<dyn BufRead>, LoadError> {
+    let f = std::fs::File::open(path).map_err(|e| err(path, None, format!("cannot open: {e}")))?;
+    let gz = path.extension().is_some_and(|e| e == "gz");
+    Ok(if gz {
+        Box::new(BufReader::new(flate2::read::GzDecoder::new(f)))
+    } else {
+        Box::new(BufReader::new(f)) as Box<dyn BufRead>
+    })
+}
+
+/// Parses skeleton rows from any reader; `path` names the source in errors.
+pub fn parse_csv(reader: impl Read, path: &Path) -> Result<Vec<Frame>, LoadError> {
+    let mut frames = Vec::new();
+    for (i, line) in BufReader::new(reader).lines().enumerate() {
+        let line_no = i + 1;
+        let line = line.map_err(|e| err(path, Some(line_no), format!("read failed: {e}")))?;
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        let mut fields = line.split_ascii_whitespace();
+        let t = fields.next().unwrap_or("");
+        let time: u64 = t
+            .parse()
+            .map_err(|_| err(path, Some(line_no), format!("timestamp {t:?} is not an integer")))?;
+        let mut vals = [0f32; JOINTS * 4];
+        let mut n = 0;
+        for f in fields {
+            let slot = vals
+                .get_mut(n)
+                .ok_or_else(|| err(path, Some(line_no), "more than 81 columns"))?;
+            *slot = f
+                .parse()
+                .map_err(|_| err(path, Some(line_no), format!("column {} ({f:?}) is not a number", n + 2)))?;
+            if !slot.is_finite() {
+                return Err(err(path, Some(line_no), format!("column {} is not finite", n + 2)));
+            }
+            n += 1;
+        }
+        if n != JOINTS * 4 {
+            return Err(err(
+                path,
+                Some(line_no),
+                format!("{} columns, expected 81 (truncated row?)", n + 1),
+            ));
+        }
+        let skeleton = if vals.iter().all(|&v| v == 0.0) {
+            None
+        } else {
+            let mut s = [[0f32; 3]; JOINTS];
+            for (j, p) in s.iter_mut().enumerate() {
+                *p = [vals[4 * j], vals[4 * j + 1], vals[4 * j + 2]];
+            }
+            Some(s)
+        };
+        frames.push(Frame { time, skeleton });
+    }
+    if frames.is_empty() {
+        return Err(err(path, None, "no rows"));
+    }
+    Ok(frames)
+}
+
+/// Loads a skeleton CSV, plain or `.gz`.
+pub fn load_csv(path: &Path) -> Result<Vec<Frame>, LoadError> {
+    parse_csv(open(path)?, path)
+}
+
+/// Converts a tagstream tick to the CSV clock.
+pub fn tick_to_time(tick: u64) -> u64 {
+    (tick * 1000 + 49875 / 2) / 49875
+}
+
+/// Parses a tagstream from any reader; `path` names the source in errors.
+pub fn parse_tagstream(reader: impl Read, path: &Path) -> Result<Vec<Tag>, LoadError> {
+    let mut lines = BufReader::new(reader).lines();
+    let header = lines
+        .next()
+        .transpose()
+        .map_err(|e| err(path, Some(1), format!("read failed: {e}")))?
+        .unwrap_or_default();
+    if header.trim() != "XQPCTick;Tag" {
+        return Err(err(path, Some(1), format!("header {header:?}, expected \"XQPCTick;Tag\"")));
+    }
+    let mut tags = Vec::new();
+    for (i, line) in lines.enumerate() {
+        let line_no = i + 2;
+        let line = line.map_err(|e| err(path, Some(line_no), format!("read failed: {e}")))?;
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        let (tick, tag) = line
+            .split_once(';')
+            .ok_or_else(|| err(path, Some(line_no), "no ';' between tick and tag"))?;
+        let tick: u64 = tick
+            .trim()
+            .parse()
+            .map_err(|_| err(path, Some(line_no), format!("tick {tick:?} is not an integer")))?;
+        let g = tag
+            .trim()
+            .strip_prefix('G')
+            .and_then(|r| r.split(' ').next())
+            .and_then(|n| n.parse::<u8>().ok())
+            .filter(|g| (1..=12).contains(g))
+            .ok_or_else(|| err(path, Some(line_no), format!("tag {tag:?} is not G1..G12")))?;
+        tags.push(Tag {
+            gesture: g,
+            time: tick_to_time(tick),
+        });
+    }
+    Ok(tags)
+}
+
+/// Loads a `.tagstream` file.
+pub fn load_tagstream(path: &Path) -> Result<Vec<Tag>, LoadError> {
+    parse_tagstream(open(path)?, path)
+}
+
+/// The index of the frame whose timestamp is nearest `time` (ties to the earlier frame).
+pub fn nearest_frame(frames: &[Frame], time: u64) -> Option<usize> {
+    let i = frames.partition_point(|f| f.time < time);
+    match (i.checked_sub(1), frames.get(i)) {
+        (Some(a), Some(b)) => Some(if time - frames[a].time <= b.time - time { a } else { i }),
+        (Some(a), None) => Some(a),
+        (None, Some(_)) => Some(i),
+        (None, None) => None,
+    }
+}
+
+/// Every sequence in a folder: the `.csv` / `.csv.gz` files, sorted by name, with their
+/// tagstream (same stem) when present.
+pub fn list_sequences(dir: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>, LoadError> {
+    let rd = std::fs::read_dir(dir).map_err(|e| err(dir, None, format!("cannot list: {e}")))?;
+    let mut out = Vec::new();
+    for entry in rd {
+        let p = entry.map_err(|e| err(dir, None, format!("cannot list: {e}")))?.path();
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let stem = name
+            .strip_suffix(".csv.gz")
+            .or_else(|| name.strip_suffix(".csv"));
+        if let Some(stem) = stem {
+            let tags = dir.join(format!("{stem}.tagstream"));
+            out.push((p.clone(), tags.exists().then_some(tags)));
+        }
+    }
+    out.sort();
+    if out.is_empty() {
+        return Err(err(dir, None, "no .csv or .csv.gz sequences"));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(t: u64, v: f32) -> String {
+        let mut s = t.to_string();
+        for _ in 0..80 {
+            s.push_str(&format!(" {v}"));
+        }
+        s
+    }
+
+    #[test]
+    fn parses_rows_and_gaps() {
+        let text = format!("{}\n{}\n", row(10, 0.0), row(20, 0.5));
+        let f = parse_csv(text.as_bytes(), Path::new("x.csv")).unwrap();
+        assert_eq!(f.len(), 2);
+        assert!(f[0].skeleton.is_none());
+        assert_eq!(f[1].skeleton.unwrap()[3], [0.5, 0.5, 0.5]);
+    }
+
+    #[test]
+    fn truncated_row_names_file_and_line() {
+        let text = format!("{}\n10 0.1 0.2\n", row(1, 0.1));
+        let e = parse_csv(text.as_bytes(), Path::new("a.csv")).unwrap_err();
+        assert_eq!(e.line, Some(2));
+        assert!(e.to_string().starts_with("a.csv:2:"), "{e}");
+        let e = parse_csv(&b"12 x"[..], Path::new("b.csv")).unwrap_err();
+        assert!(e.to_string().contains("not a number"), "{e}");
+    }
+
+    #[test]
+    fn tagstream_needs_its_header() {
+        let ok = "XQPCTick;Tag\n139167732109;G10 Change weapon\n";
+        let t = parse_tagstream(ok.as_bytes(), Path::new("t")).unwrap();
+        assert_eq!(t, vec![Tag { gesture: 10, time: tick_to_time(139167732109) }]);
+        let e = parse_tagstream(&b"139167732109;G10 x\n"[..], Path::new("t")).unwrap_err();
+        assert!(e.to_string().contains("header"), "{e}");
+        let e = parse_tagstream(&b"XQPCTick;Tag\n5;G13 x\n"[..], Path::new("t")).unwrap_err();
+        assert!(e.to_string().contains("G1..G12"), "{e}");
+    }
+
+    #[test]
+    fn nearest_frame_ties_early() {
+        let f: Vec<Frame> = [0u64, 10, 20]
+            .iter()
+            .map(|&time| Frame { time, skeleton: None })
+            .collect();
+        assert_eq!(nearest_frame(&f, 5), Some(0));
+        assert_eq!(nearest_frame(&f, 6), Some(1));
+        assert_eq!(nearest_frame(&f, 99), Some(2));
+        assert_eq!(nearest_frame(&[], 1), None);
+    }
+}

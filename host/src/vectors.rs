@@ -1,0 +1,213 @@
+//! The generator of the shared test vectors (`gesticam vectors generate`).
+//!
+//! Inputs are drawn from a fixed seed (plus hand-picked edge cases: invalid cameras, points
+//! behind the camera, NaN, unreachable arm targets, zero and NaN weights); expected outputs are
+//! computed by this host build of `gesticam-core`. The file is therefore *generated*: regenerate
+//! it after changing a stage, and commit it, so that core tests, host tests and the emulated board
+//! all compare against the same bytes.
+
+use gesticam_core::camera::{Distortion, Intrinsics};
+use gesticam_core::kinematics::ArmLengths;
+use gesticam_core::vectors::{
+    self, Group, HEADER_LEN, VectorError, Writer, camera, kinematics, particles,
+};
+use rand_core::{Rng, SeedableRng};
+use rand_pcg::Pcg32;
+
+/// Seed of every generated input.
+pub const SEED: u64 = 0x6765_7374_6963_616d; // "gesticam"
+
+/// Scratch size for one vector's input or output.
+const SCRATCH: usize = 1 << 20;
+
+fn uniform(rng: &mut Pcg32, lo: f32, hi: f32) -> f32 {
+    lo + (hi - lo) * ((rng.next_u32() >> 8) as f32 / 16_777_216.0)
+}
+
+/// Collects records and writes the file.
+struct Builder {
+    records: Vec<(u16, Vec<u8>, Vec<u8>)>,
+}
+
+impl Builder {
+    fn add(
+        &mut self,
+        group: Group,
+        encode: impl FnOnce(&mut Writer<'_>) -> Result<(), VectorError>,
+    ) -> Result<(), VectorError> {
+        let mut inb = vec![0u8; SCRATCH];
+        let mut w = Writer::new(&mut inb);
+        encode(&mut w)?;
+        let n = w.len();
+        inb.truncate(n);
+        let mut out = vec![0u8; SCRATCH];
+        let m = vectors::compute(group.id(), &inb, &mut out)?;
+        out.truncate(m);
+        self.records.push((group.id(), inb, out));
+        Ok(())
+    }
+
+    fn finish(self) -> Result<Vec<u8>, VectorError> {
+        let body: usize = self
+            .records
+            .iter()
+            .map(|(_, i, o)| vectors::RECORD_HEADER_LEN + i.len() + o.len())
+            .sum();
+        let total = HEADER_LEN + body;
+        let mut buf = vec![0u8; total];
+        let mut w = Writer::new(&mut buf);
+        let total32 = u32::try_from(total).map_err(|_| VectorError::OutputFull)?;
+        vectors::write_header(&mut w, total32, self.records.len() as u32)?;
+        for (g, i, o) in &self.records {
+            vectors::write_record(&mut w, *g, i, o)?;
+        }
+        Ok(buf)
+    }
+}
+
+/// OpenCV's figures for Bouguet's left camera (../shared/README.md), the base of the camera
+/// vectors.
+pub fn bouguet_left() -> Intrinsics {
+    Intrinsics {
+        fx: 536.07,
+        fy: 536.02,
+        cx: 342.37,
+        cy: 235.54,
+        skew: 0.0,
+        distortion: Distortion::from_array([-0.2651, -0.0467, 0.00183, -0.00031, 0.2523]),
+        width: 640,
+        height: 480,
+    }
+}
+
+fn camera_cases() -> Vec<(Intrinsics, [f32; 3], [f32; 3])> {
+    let base = bouguet_left();
+    let mut skewed = base;
+    skewed.skew = 1.5;
+    skewed.distortion = Distortion::from_array([0.08, -0.2, -0.001, 0.002, 0.05]);
+    let mut zero_focal = base;
+    zero_focal.fx = 0.0;
+    let mut nan_k1 = base;
+    nan_k1.distortion.k1 = f32::NAN;
+    vec![
+        (base, [0.0; 3], [0.0; 3]),
+        (base, [0.00456, 0.00315, -0.00382], [-100.14, 1.16, -0.01]),
+        (skewed, [0.3, -0.2, 0.1], [50.0, -20.0, 400.0]),
+        (zero_focal, [0.0; 3], [0.0; 3]),
+        (nan_k1, [0.0; 3], [0.0; 3]),
+        (base, [f32::NAN, 0.0, 0.0], [0.0; 3]),
+    ]
+}
+
+/// Builds the whole vector file.
+pub fn generate() -> Result<Vec<u8>, VectorError> {
+    let mut rng = Pcg32::seed_from_u64(SEED);
+    let mut b = Builder { records: Vec::new() };
+
+    for (k, rv, t) in camera_cases() {
+        let mut pts: Vec<[f32; 3]> = (0..200)
+            .map(|_| {
+                let z = uniform(&mut rng, 300.0, 5000.0);
+                [uniform(&mut rng, -0.7, 0.7) * z, uniform(&mut rng, -0.5, 0.5) * z, z]
+            })
+            .collect();
+        pts.extend([[0.0, 0.0, -100.0], [0.0, 0.0, 0.0], [f32::NAN, 1.0, 1.0], [1e30, 1e30, 1e-3]]);
+        b.add(Group::CameraProject, |w| camera::encode_project(w, &k, rv, t, &pts))?;
+
+        let mut px: Vec<[f32; 2]> = Vec::new();
+        for gy in 0..=12 {
+            for gx in 0..=16 {
+                px.push([gx as f32 * 40.0, gy as f32 * 40.0]);
+            }
+        }
+        px.extend([[-5000.0, -5000.0], [f32::INFINITY, 0.0], [320.5, 240.25]]);
+        b.add(Group::CameraUnproject, |w| camera::encode_unproject(w, &k, rv, t, &px))?;
+    }
+
+    for l in [
+        ArmLengths { upper_mm: 300.0, fore_mm: 250.0 },
+        ArmLengths { upper_mm: 262.5, fore_mm: 281.0 },
+    ] {
+        let poses: Vec<[f32; 4]> = (0..300)
+            .map(|_| {
+                [
+                    uniform(&mut rng, -3.2, 3.2),
+                    uniform(&mut rng, -1.6, 1.6),
+                    uniform(&mut rng, -3.2, 3.2),
+                    uniform(&mut rng, 0.0, 3.1),
+                ]
+            })
+            .collect();
+        b.add(Group::KinematicsForward, |w| kinematics::encode_forward(w, &l, &poses))?;
+        let reach = l.upper_mm + l.fore_mm;
+        let mut targets: Vec<[f32; 4]> = (0..300)
+            .map(|_| {
+                let r = uniform(&mut rng, 0.0, 1.15) * reach;
+                let (a, e) = (uniform(&mut rng, -3.14, 3.14), uniform(&mut rng, -1.5, 1.5));
+                [
+                    r * e.cos() * a.cos(),
+                    r * e.cos() * a.sin(),
+                    r * e.sin(),
+                    uniform(&mut rng, -3.14, 3.14),
+                ]
+            })
+            .collect();
+        targets.extend([
+            [0.0, 0.0, -reach, 0.0],
+            [0.0, 0.0, reach * 0.5, 1.0],
+            [0.0, 0.0, 0.0, 0.0],
+            [f32::NAN, 0.0, 0.0, 0.0],
+            [100.0, 100.0, 100.0, f32::INFINITY],
+        ]);
+        b.add(Group::KinematicsInverse, |w| kinematics::encode_inverse(w, &l, &targets))?;
+    }
+    let bad_lengths = ArmLengths { upper_mm: 0.0, fore_mm: 250.0 };
+    b.add(Group::KinematicsInverse, |w| {
+        kinematics::encode_inverse(w, &bad_lengths, &[[0.0, 0.0, -200.0, 0.0]])
+    })?;
+
+    for (i, n) in [1usize, 17, 128, 256].into_iter().enumerate() {
+        let ps: Vec<([f32; 3], f32)> = (0..n)
+            .map(|_| {
+                (
+                    [
+                        uniform(&mut rng, -1.0, 1.0),
+                        uniform(&mut rng, 0.0, 2000.0),
+                        uniform(&mut rng, -3.0, 3.0),
+                    ],
+                    uniform(&mut rng, 0.0, 1.0).powi(3),
+                )
+            })
+            .collect();
+        for multinomial in [false, true] {
+            b.add(Group::Particles, |w| {
+                particles::encode(w, SEED + i as u64, &ps, [0.05, 10.0, 0.1], multinomial)
+            })?;
+        }
+    }
+    let zero = [([1.0, 2.0, 3.0], 0.0f32); 4];
+    b.add(Group::Particles, |w| particles::encode(w, 1, &zero, [0.1; 3], false))?;
+    let nan = [([1.0, 2.0, 3.0], 1.0f32), ([1.0, 2.0, 3.0], f32::NAN)];
+    b.add(Group::Particles, |w| particles::encode(w, 1, &nan, [0.1; 3], false))?;
+    let ok = [([1.0, 2.0, 3.0], 1.0f32); 3];
+    b.add(Group::Particles, |w| particles::encode(w, 1, &ok, [0.1, -1.0, 0.1], true))?;
+    b.add(Group::Particles, |w| particles::encode(w, 1, &[], [0.1; 3], true))?;
+
+    b.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn generation_is_deterministic_and_covers_every_group() {
+        let a = generate().unwrap();
+        let b = generate().unwrap();
+        assert_eq!(a, b);
+        let f = vectors::VectorFile::parse(&a).unwrap();
+        for g in Group::ALL {
+            assert!(f.records().any(|r| r.group == g.id()), "{g:?} has no vector");
+        }
+    }
+}
