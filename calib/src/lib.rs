@@ -1,1 +1,9 @@
-//! Calibration.
+//! # gesticam-calib
+//!
+//! Calibration on the host. It produces the rig type that `gesticam-core` defines
+//! ([`gesticam_core::camera::StereoRig`]) and writes it in the two forms the rest reads:
+//!
+//! - [`rig_file`]: the human-readable rig file (TOML), and the postcard blob the board loads.
+#![deny(clippy::unwrap_used, clippy::expect_used)]
+
+pub mod rig_file;

@@ -235,7 +235,10 @@ impl Intrinsics {
 
     /// Distorted normalised coordinates → pixel.
     pub fn to_pixel(&self, xd: f32, yd: f32) -> [f32; 2] {
-        [self.fx * xd + self.skew * yd + self.cx, self.fy * yd + self.cy]
+        [
+            self.fx * xd + self.skew * yd + self.cx,
+            self.fy * yd + self.cy,
+        ]
     }
 
     /// Pixel → distorted normalised coordinates (inverse of [`Intrinsics::to_pixel`]; `fx`, `fy`
@@ -541,7 +544,10 @@ mod tests {
             cam.project(Vec3::new(f32::NAN, 0.0, 5.0)),
             Err(CameraError::NonFiniteInput)
         );
-        assert_eq!(cam.back_project(f32::INFINITY, 0.0), Err(CameraError::NonFiniteInput));
+        assert_eq!(
+            cam.back_project(f32::INFINITY, 0.0),
+            Err(CameraError::NonFiniteInput)
+        );
     }
 
     #[test]
@@ -553,7 +559,10 @@ mod tests {
             Err(CameraError::NonPositiveFocal("fx"))
         );
         k.fx = f32::NAN;
-        assert_eq!(Camera::new(k, Extrinsics::IDENTITY), Err(CameraError::NonFinite("fx")));
+        assert_eq!(
+            Camera::new(k, Extrinsics::IDENTITY),
+            Err(CameraError::NonFinite("fx"))
+        );
         let mut e = Extrinsics::IDENTITY;
         e.rotation.m[0][0] = 2.0;
         assert!(matches!(
@@ -585,7 +594,10 @@ mod tests {
         );
         let mut bad = buf;
         bad[0] = b'X';
-        assert_eq!(StereoRig::from_postcard(&bad[..n]), Err(RigBlobError::BadMagic));
+        assert_eq!(
+            StereoRig::from_postcard(&bad[..n]),
+            Err(RigBlobError::BadMagic)
+        );
         let mut v2 = buf;
         v2[4] = 2;
         assert_eq!(
@@ -600,6 +612,9 @@ mod tests {
             Err(RigBlobError::TrailingBytes(1))
         );
         let mut tiny = [0u8; 8];
-        assert_eq!(rig.to_postcard(&mut tiny), Err(RigBlobError::BufferTooSmall));
+        assert_eq!(
+            rig.to_postcard(&mut tiny),
+            Err(RigBlobError::BufferTooSmall)
+        );
     }
 }

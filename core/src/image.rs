@@ -95,7 +95,7 @@ impl<'a> YuyvFrame<'a> {
         if width == 0 || height == 0 {
             return Err(ImageError::Empty);
         }
-        if width % 2 != 0 {
+        if !width.is_multiple_of(2) {
             return Err(ImageError::OddWidth { width });
         }
         let row = 2 * width as usize;
@@ -306,7 +306,10 @@ mod tests {
             YuyvFrame::packed(&buf, 4, 2).unwrap_err(),
             ImageError::BufferTooSmall { len: 8, needed: 16 }
         );
-        assert_eq!(YuyvFrame::packed(&buf, 0, 1).unwrap_err(), ImageError::Empty);
+        assert_eq!(
+            YuyvFrame::packed(&buf, 0, 1).unwrap_err(),
+            ImageError::Empty
+        );
         assert!(matches!(
             YuyvFrame::new(&buf, 4, 1, 6),
             Err(ImageError::StrideTooSmall { stride: 6, min: 8 })

@@ -24,7 +24,7 @@
 //! [`REACH_TOLERANCE`]) instead of producing NaN.
 
 use crate::math::{Mat3, Vec3};
-use core::f32::consts::{FRAC_PI_2, PI};
+use core::f32::consts::{FRAC_PI_2, FRAC_PI_3, FRAC_PI_4, PI};
 use core::fmt;
 use serde::{Deserialize, Serialize};
 
@@ -229,7 +229,11 @@ impl fmt::Display for IkError {
             ),
             IkError::DegenerateElbow => write!(f, "elbow coincides with shoulder or wrist"),
             IkError::OutOfLimits { joint, angle_rad } => {
-                write!(f, "joint θ{} = {angle_rad} rad is outside its limits", joint + 1)
+                write!(
+                    f,
+                    "joint θ{} = {angle_rad} rad is outside its limits",
+                    joint + 1
+                )
             }
         }
     }
@@ -258,7 +262,7 @@ impl JointLimits {
     /// A human range to start from (degrees: flexion θ1 −60..180, elevation θ2 −45..135 is
     /// clipped by the analytic range to −45..90, rotation θ3 −100..100, elbow θ4 0..160).
     pub const HUMAN: JointLimits = JointLimits {
-        min_rad: [-1.047_197_6, -0.785_398_2, -1.745_329_3, 0.0],
+        min_rad: [-FRAC_PI_3, -FRAC_PI_4, -1.745_329_3, 0.0],
         max_rad: [PI, FRAC_PI_2, 1.745_329_3, 2.792_526_8],
     };
 
@@ -317,6 +321,23 @@ fn reach_check(lengths: &ArmLengths, wrist_mm: Vec3) -> Result<f32, IkError> {
     Ok(d)
 }
 
+/// Area of a triangle with sides `a`, `b`, `c` by Kahan's stable formula (0 for a degenerate or,
+/// within rounding, impossible triangle).
+fn triangle_area(a: f32, b: f32, c: f32) -> f32 {
+    let (mut x, mut y, mut z) = (a, b, c);
+    if x < y {
+        core::mem::swap(&mut x, &mut y);
+    }
+    if y < z {
+        core::mem::swap(&mut y, &mut z);
+    }
+    if x < y {
+        core::mem::swap(&mut x, &mut y);
+    }
+    let p = (x + (y + z)) * (z - (x - y)) * (z + (x - y)) * (x + (y - z));
+    if p > 0.0 { 0.25 * libm::sqrtf(p) } else { 0.0 }
+}
+
 /// The swivel angle φ of `elbow_mm` about the shoulder-wrist axis (see [`elbow_on_swivel`] for
 /// its zero). Errors for a wrist at the shoulder or non-finite input.
 pub fn swivel_angle(elbow_mm: Vec3, wrist_mm: Vec3) -> Result<f32, IkError> {
@@ -334,7 +355,11 @@ pub fn swivel_angle(elbow_mm: Vec3, wrist_mm: Vec3) -> Result<f32, IkError> {
 /// The elbow on the swivel circle: centre `L1·cos α·n`, radius `L1·sin α`, where α is the
 /// shoulder angle of the shoulder-elbow-wrist triangle (cosine rule) and `n` the unit
 /// shoulder-wrist direction; φ = 0 is the lowest point of the circle.
-pub fn elbow_on_swivel(lengths: &ArmLengths, wrist_mm: Vec3, swivel_rad: f32) -> Result<Vec3, IkError> {
+pub fn elbow_on_swivel(
+    lengths: &ArmLengths,
+    wrist_mm: Vec3,
+    swivel_rad: f32,
+) -> Result<Vec3, IkError> {
     let d = reach_check(lengths, wrist_mm)?;
     if !swivel_rad.is_finite() {
         return Err(IkError::NonFinite);
@@ -342,11 +367,12 @@ pub fn elbow_on_swivel(lengths: &ArmLengths, wrist_mm: Vec3, swivel_rad: f32) ->
     let (l1, l2) = (lengths.upper_mm, lengths.fore_mm);
     let n = wrist_mm.scale(1.0 / d);
     let cos_a = ((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d)).clamp(-1.0, 1.0);
-    let sin_a = libm::sqrtf(1.0 - cos_a * cos_a);
+    // sin α from the triangle's area by Kahan's cancellation-free form of Heron's formula:
+    // `sqrt(1 − cos²α)` loses half its digits near full stretch and full fold.
+    let sin_a = (2.0 * triangle_area(l1, l2, d) / (l1 * d)).min(1.0);
     let (u, v) = swivel_basis(n);
     let (s, c) = libm::sincosf(swivel_rad);
-    Ok(n
-        .scale(l1 * cos_a)
+    Ok(n.scale(l1 * cos_a)
         .add(u.scale(l1 * sin_a * c))
         .add(v.scale(l1 * sin_a * s)))
 }
@@ -380,7 +406,11 @@ pub fn angles_from_points(elbow_mm: Vec3, wrist_mm: Vec3) -> Result<ArmAngles, I
 /// Analytic inverse kinematics: the wrist target and the swivel angle fix the elbow
 /// ([`elbow_on_swivel`]), then [`angles_from_points`] gives θ1..θ4. The elbow angle equals the
 /// cosine-rule value `acos((|W|² − L1² − L2²)/(2 L1 L2))`.
-pub fn inverse(lengths: &ArmLengths, wrist_mm: Vec3, swivel_rad: f32) -> Result<ArmAngles, IkError> {
+pub fn inverse(
+    lengths: &ArmLengths,
+    wrist_mm: Vec3,
+    swivel_rad: f32,
+) -> Result<ArmAngles, IkError> {
     let elbow = elbow_on_swivel(lengths, wrist_mm, swivel_rad)?;
     angles_from_points(elbow, wrist_mm)
 }
@@ -414,7 +444,12 @@ mod tests {
         let (s1, c1) = (0.3f32.sin(), 0.3f32.cos());
         let (s2, c2) = ((-0.7f32).sin(), (-0.7f32).cos());
         let want = Vec3::new(300.0 * s1 * c2, 300.0 * s2, -300.0 * c1 * c2);
-        assert!(close(p.elbow_mm, want, 1e-3), "{:?} vs {:?}", p.elbow_mm, want);
+        assert!(
+            close(p.elbow_mm, want, 1e-3),
+            "{:?} vs {:?}",
+            p.elbow_mm,
+            want
+        );
     }
 
     #[test]
@@ -443,7 +478,10 @@ mod tests {
             inverse(&ARM, Vec3::new(0.0, 0.0, -10.0), 0.0),
             Err(IkError::TooClose { .. })
         ));
-        assert!(matches!(inverse(&ARM, Vec3::ZERO, 0.0), Err(IkError::TooClose { .. })));
+        assert!(matches!(
+            inverse(&ARM, Vec3::ZERO, 0.0),
+            Err(IkError::TooClose { .. })
+        ));
         assert_eq!(
             inverse(&ARM, Vec3::new(f32::NAN, 0.0, 0.0), 0.0),
             Err(IkError::NonFinite)

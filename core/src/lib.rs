@@ -26,6 +26,8 @@
 //! `core::error::Error` and (feature `defmt`) `defmt::Format`. Nothing in this crate panics on
 //! input: `unwrap`, `expect` and `panic!` are denied outside tests.
 #![no_std]
+// `!(x > 0.0)` is the NaN-rejecting form of a bound check, used on purpose throughout.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 #![cfg_attr(
     not(test),
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)

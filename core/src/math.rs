@@ -34,11 +34,13 @@ impl Vec3 {
     pub const fn to_array(self) -> [f32; 3] {
         [self.x, self.y, self.z]
     }
-    /// Component-wise sum.
+    /// Component-wise sum (also `+`).
+    #[allow(clippy::should_implement_trait)]
     pub fn add(self, o: Vec3) -> Vec3 {
         Vec3::new(self.x + o.x, self.y + o.y, self.z + o.z)
     }
-    /// Component-wise difference `self − o`.
+    /// Component-wise difference `self − o` (also `-`).
+    #[allow(clippy::should_implement_trait)]
     pub fn sub(self, o: Vec3) -> Vec3 {
         Vec3::new(self.x - o.x, self.y - o.y, self.z - o.z)
     }
@@ -74,6 +76,20 @@ impl Vec3 {
     /// True when every component is finite.
     pub fn is_finite(self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.z.is_finite()
+    }
+}
+
+impl core::ops::Add for Vec3 {
+    type Output = Vec3;
+    fn add(self, o: Vec3) -> Vec3 {
+        Vec3::add(self, o)
+    }
+}
+
+impl core::ops::Sub for Vec3 {
+    type Output = Vec3;
+    fn sub(self, o: Vec3) -> Vec3 {
+        Vec3::sub(self, o)
     }
 }
 
@@ -134,7 +150,8 @@ impl Mat3 {
         let mut r = [[0.0f32; 3]; 3];
         for (i, row) in r.iter_mut().enumerate() {
             for (j, cell) in row.iter_mut().enumerate() {
-                *cell = self.m[i][0] * o.m[0][j] + self.m[i][1] * o.m[1][j] + self.m[i][2] * o.m[2][j];
+                *cell =
+                    self.m[i][0] * o.m[0][j] + self.m[i][1] * o.m[1][j] + self.m[i][2] * o.m[2][j];
             }
         }
         Mat3 { m: r }
@@ -151,9 +168,21 @@ impl Mat3 {
         let v = 1.0 - c;
         Mat3 {
             m: [
-                [c + k.x * k.x * v, k.x * k.y * v - k.z * s, k.x * k.z * v + k.y * s],
-                [k.y * k.x * v + k.z * s, c + k.y * k.y * v, k.y * k.z * v - k.x * s],
-                [k.z * k.x * v - k.y * s, k.z * k.y * v + k.x * s, c + k.z * k.z * v],
+                [
+                    c + k.x * k.x * v,
+                    k.x * k.y * v - k.z * s,
+                    k.x * k.z * v + k.y * s,
+                ],
+                [
+                    k.y * k.x * v + k.z * s,
+                    c + k.y * k.y * v,
+                    k.y * k.z * v - k.x * s,
+                ],
+                [
+                    k.z * k.x * v - k.y * s,
+                    k.z * k.y * v + k.x * s,
+                    c + k.z * k.z * v,
+                ],
             ],
         }
     }

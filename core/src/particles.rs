@@ -50,7 +50,10 @@ impl fmt::Display for ParticleError {
             }
             ParticleError::ZeroTotalWeight => write!(f, "all particle weights are zero"),
             ParticleError::BadSigma { dim } => {
-                write!(f, "jitter sigma of dimension {dim} is negative or not finite")
+                write!(
+                    f,
+                    "jitter sigma of dimension {dim} is negative or not finite"
+                )
             }
         }
     }
@@ -118,7 +121,10 @@ impl<const N: usize, const D: usize> ParticleSet<N, D> {
     }
     /// Adds a particle with weight 1 (before normalisation); when full, gives the state back.
     pub fn push(&mut self, state: [f32; D]) -> Result<(), [f32; D]> {
-        match (self.states.get_mut(self.len), self.weights.get_mut(self.len)) {
+        match (
+            self.states.get_mut(self.len),
+            self.weights.get_mut(self.len),
+        ) {
             (Some(s), Some(w)) => {
                 *s = state;
                 *w = 1.0;
@@ -212,7 +218,10 @@ impl<const N: usize, const D: usize> ParticleSet<N, D> {
 
     /// Systematic resampling: one uniform offset, `N` evenly spaced pointers through the CDF.
     /// Normalises first; low variance, O(N).
-    pub fn resample_systematic<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<(), ParticleError> {
+    pub fn resample_systematic<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+    ) -> Result<(), ParticleError> {
         self.normalize()?;
         let n = self.len;
         let step = 1.0 / n as f32;
@@ -235,7 +244,10 @@ impl<const N: usize, const D: usize> ParticleSet<N, D> {
 
     /// Multinomial resampling: `N` independent draws from the weights (binary search in the
     /// CDF), O(N log N). Normalises first.
-    pub fn resample_multinomial<R: Rng + ?Sized>(&mut self, rng: &mut R) -> Result<(), ParticleError> {
+    pub fn resample_multinomial<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+    ) -> Result<(), ParticleError> {
         self.normalize()?;
         let n = self.len;
         // The weights become the CDF in place; they are reset to uniform afterwards.
@@ -258,7 +270,11 @@ impl<const N: usize, const D: usize> ParticleSet<N, D> {
 
     /// Adds independent Gaussian noise of standard deviation `sigma[d]` to dimension `d` of every
     /// particle (the diffusion step).
-    pub fn jitter<R: Rng + ?Sized>(&mut self, rng: &mut R, sigma: &[f32; D]) -> Result<(), ParticleError> {
+    pub fn jitter<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        sigma: &[f32; D],
+    ) -> Result<(), ParticleError> {
         if let Some(dim) = sigma.iter().position(|s| !(s.is_finite() && *s >= 0.0)) {
             return Err(ParticleError::BadSigma { dim });
         }
@@ -287,7 +303,10 @@ mod tests {
         p.reweight(|_| 0.0);
         assert_eq!(p.normalize(), Err(ParticleError::ZeroTotalWeight));
         p.reweight(|s| if s[0] > 0.5 { f32::NAN } else { 1.0 });
-        assert_eq!(p.normalize(), Err(ParticleError::NonFiniteWeight { index: 1 }));
+        assert_eq!(
+            p.normalize(),
+            Err(ParticleError::NonFiniteWeight { index: 1 })
+        );
     }
 
     #[test]
@@ -339,8 +358,16 @@ mod tests {
         p.jitter(&mut rng, &[2.0, 0.0]).unwrap();
         let n = p.len() as f32;
         let mean = p.states().iter().map(|s| s[0]).sum::<f32>() / n;
-        let var = p.states().iter().map(|s| (s[0] - mean).powi(2)).sum::<f32>() / n;
-        assert!(mean.abs() < 0.1 && (var.sqrt() - 2.0).abs() < 0.1, "{mean} {var}");
+        let var = p
+            .states()
+            .iter()
+            .map(|s| (s[0] - mean).powi(2))
+            .sum::<f32>()
+            / n;
+        assert!(
+            mean.abs() < 0.1 && (var.sqrt() - 2.0).abs() < 0.1,
+            "{mean} {var}"
+        );
         assert!(p.states().iter().all(|s| s[1] == 5.0));
         assert_eq!(
             p.jitter(&mut rng, &[1.0, -1.0]),

@@ -75,6 +75,8 @@ fn main() -> ! {
     let Some(scratch) = cortex_m::singleton!(: [u8; SCRATCH] = [0; SCRATCH]) else {
         exit(EXIT_PANIC)
     };
-    let code = run(bytes, scratch, ticks, ClockUnit::QemuTicks, |a| hprintln!("{}", a));
+    let code = run(bytes, scratch, ticks, ClockUnit::QemuTicks, |a| {
+        hprintln!("{}", a)
+    });
     exit(code)
 }

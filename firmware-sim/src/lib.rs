@@ -44,7 +44,11 @@ pub fn run(
     };
     let (n, same) = check_all(&file, scratch, clock, |r| {
         let name = Group::from_id(r.group).map_or("unknown", |g| g.name());
-        let verdict = if r.identical == r.vectors { "identical" } else { "MISMATCH" };
+        let verdict = if r.identical == r.vectors {
+            "identical"
+        } else {
+            "MISMATCH"
+        };
         match unit {
             ClockUnit::QemuTicks => out(format_args!(
                 "{name:<20} {verdict:<9} vectors {:>4} identical {:>4} errors {} instructions {}",

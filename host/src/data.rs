@@ -32,7 +32,9 @@ pub fn find(rel: &str, who: &str) -> Result<Option<PathBuf>, String> {
         p.display()
     );
     if data_required() {
-        Err(format!("{msg}; GESTICAM_REQUIRE_DATA=1, so this is a failure"))
+        Err(format!(
+            "{msg}; GESTICAM_REQUIRE_DATA=1, so this is a failure"
+        ))
     } else {
         eprintln!("skipped: {msg}");
         Ok(None)

@@ -46,9 +46,15 @@ fn main() -> Result<()> {
             VectorsAction::Generate { out } => {
                 let bytes = gesticam_host::vectors::generate()
                     .map_err(|e| anyhow::anyhow!("generating vectors: {e}"))?;
-                std::fs::write(&out, &bytes).with_context(|| format!("writing {}", out.display()))?;
+                std::fs::write(&out, &bytes)
+                    .with_context(|| format!("writing {}", out.display()))?;
                 let f = VectorFile::parse(&bytes).map_err(|e| anyhow::anyhow!("{e}"))?;
-                println!("wrote {} vectors, {} bytes, to {}", f.len(), bytes.len(), out.display());
+                println!(
+                    "wrote {} vectors, {} bytes, to {}",
+                    f.len(),
+                    bytes.len(),
+                    out.display()
+                );
             }
             VectorsAction::Check { file } => {
                 let bytes =

@@ -113,20 +113,32 @@ pub fn parse_csv(reader: impl Read, path: &Path) -> Result<Vec<Frame>, LoadError
         }
         let mut fields = line.split_ascii_whitespace();
         let t = fields.next().unwrap_or("");
-        let time: u64 = t
-            .parse()
-            .map_err(|_| err(path, Some(line_no), format!("timestamp {t:?} is not an integer")))?;
+        let time: u64 = t.parse().map_err(|_| {
+            err(
+                path,
+                Some(line_no),
+                format!("timestamp {t:?} is not an integer"),
+            )
+        })?;
         let mut vals = [0f32; JOINTS * 4];
         let mut n = 0;
         for f in fields {
             let slot = vals
                 .get_mut(n)
                 .ok_or_else(|| err(path, Some(line_no), "more than 81 columns"))?;
-            *slot = f
-                .parse()
-                .map_err(|_| err(path, Some(line_no), format!("column {} ({f:?}) is not a number", n + 2)))?;
+            *slot = f.parse().map_err(|_| {
+                err(
+                    path,
+                    Some(line_no),
+                    format!("column {} ({f:?}) is not a number", n + 2),
+                )
+            })?;
             if !slot.is_finite() {
-                return Err(err(path, Some(line_no), format!("column {} is not finite", n + 2)));
+                return Err(err(
+                    path,
+                    Some(line_no),
+                    format!("column {} is not finite", n + 2),
+                ));
             }
             n += 1;
         }
@@ -173,7 +185,11 @@ pub fn parse_tagstream(reader: impl Read, path: &Path) -> Result<Vec<Tag>, LoadE
         .map_err(|e| err(path, Some(1), format!("read failed: {e}")))?
         .unwrap_or_default();
     if header.trim() != "XQPCTick;Tag" {
-        return Err(err(path, Some(1), format!("header {header:?}, expected \"XQPCTick;Tag\"")));
+        return Err(err(
+            path,
+            Some(1),
+            format!("header {header:?}, expected \"XQPCTick;Tag\""),
+        ));
     }
     let mut tags = Vec::new();
     for (i, line) in lines.enumerate() {
@@ -186,10 +202,13 @@ pub fn parse_tagstream(reader: impl Read, path: &Path) -> Result<Vec<Tag>, LoadE
         let (tick, tag) = line
             .split_once(';')
             .ok_or_else(|| err(path, Some(line_no), "no ';' between tick and tag"))?;
-        let tick: u64 = tick
-            .trim()
-            .parse()
-            .map_err(|_| err(path, Some(line_no), format!("tick {tick:?} is not an integer")))?;
+        let tick: u64 = tick.trim().parse().map_err(|_| {
+            err(
+                path,
+                Some(line_no),
+                format!("tick {tick:?} is not an integer"),
+            )
+        })?;
         let g = tag
             .trim()
             .strip_prefix('G')
@@ -214,7 +233,11 @@ pub fn load_tagstream(path: &Path) -> Result<Vec<Tag>, LoadError> {
 pub fn nearest_frame(frames: &[Frame], time: u64) -> Option<usize> {
     let i = frames.partition_point(|f| f.time < time);
     match (i.checked_sub(1), frames.get(i)) {
-        (Some(a), Some(b)) => Some(if time - frames[a].time <= b.time - time { a } else { i }),
+        (Some(a), Some(b)) => Some(if time - frames[a].time <= b.time - time {
+            a
+        } else {
+            i
+        }),
         (Some(a), None) => Some(a),
         (None, Some(_)) => Some(i),
         (None, None) => None,
@@ -227,7 +250,9 @@ pub fn list_sequences(dir: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>, Loa
     let rd = std::fs::read_dir(dir).map_err(|e| err(dir, None, format!("cannot list: {e}")))?;
     let mut out = Vec::new();
     for entry in rd {
-        let p = entry.map_err(|e| err(dir, None, format!("cannot list: {e}")))?.path();
+        let p = entry
+            .map_err(|e| err(dir, None, format!("cannot list: {e}")))?
+            .path();
         let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
         let stem = name
             .strip_suffix(".csv.gz")
@@ -279,7 +304,13 @@ mod tests {
     fn tagstream_needs_its_header() {
         let ok = "XQPCTick;Tag\n139167732109;G10 Change weapon\n";
         let t = parse_tagstream(ok.as_bytes(), Path::new("t")).unwrap();
-        assert_eq!(t, vec![Tag { gesture: 10, time: tick_to_time(139167732109) }]);
+        assert_eq!(
+            t,
+            vec![Tag {
+                gesture: 10,
+                time: tick_to_time(139167732109)
+            }]
+        );
         let e = parse_tagstream(&b"139167732109;G10 x\n"[..], Path::new("t")).unwrap_err();
         assert!(e.to_string().contains("header"), "{e}");
         let e = parse_tagstream(&b"XQPCTick;Tag\n5;G13 x\n"[..], Path::new("t")).unwrap_err();
@@ -290,7 +321,10 @@ mod tests {
     fn nearest_frame_ties_early() {
         let f: Vec<Frame> = [0u64, 10, 20]
             .iter()
-            .map(|&time| Frame { time, skeleton: None })
+            .map(|&time| Frame {
+                time,
+                skeleton: None,
+            })
             .collect();
         assert_eq!(nearest_frame(&f, 5), Some(0));
         assert_eq!(nearest_frame(&f, 6), Some(1));

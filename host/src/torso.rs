@@ -35,7 +35,9 @@ fn v(p: [f32; 3]) -> Vec3 {
 /// The torso axes `(forward, lateral_left, up)`, or `None` when the spine or shoulder line is
 /// degenerate.
 pub fn torso_axes(s: &[[f32; 3]; JOINTS]) -> Option<(Vec3, Vec3, Vec3)> {
-    let up = v(s[joint::SHOULDER_CENTER]).sub(v(s[joint::SPINE])).normalized()?;
+    let up = v(s[joint::SHOULDER_CENTER])
+        .sub(v(s[joint::SPINE]))
+        .normalized()?;
     let l = v(s[joint::SHOULDER_L]).sub(v(s[joint::SHOULDER_R]));
     let lateral = l.sub(up.scale(l.dot(up))).normalized()?;
     Some((lateral.cross(up), lateral, up))
@@ -46,7 +48,12 @@ pub fn arm_in_torso(s: &[[f32; 3]; JOINTS], side: Side) -> Option<ArmInTorso> {
     let (fwd, lat, up) = torso_axes(s)?;
     let (sh, el, wr, out) = match side {
         Side::Left => (joint::SHOULDER_L, joint::ELBOW_L, joint::WRIST_L, lat),
-        Side::Right => (joint::SHOULDER_R, joint::ELBOW_R, joint::WRIST_R, lat.scale(-1.0)),
+        Side::Right => (
+            joint::SHOULDER_R,
+            joint::ELBOW_R,
+            joint::WRIST_R,
+            lat.scale(-1.0),
+        ),
     };
     let origin = v(s[sh]);
     let to_frame = |p: [f32; 3]| {

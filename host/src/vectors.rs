@@ -13,6 +13,7 @@ use gesticam_core::vectors::{
 };
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
+use std::f32::consts::PI;
 
 /// Seed of every generated input.
 pub const SEED: u64 = 0x6765_7374_6963_616d; // "gesticam"
@@ -102,17 +103,30 @@ fn camera_cases() -> Vec<(Intrinsics, [f32; 3], [f32; 3])> {
 /// Builds the whole vector file.
 pub fn generate() -> Result<Vec<u8>, VectorError> {
     let mut rng = Pcg32::seed_from_u64(SEED);
-    let mut b = Builder { records: Vec::new() };
+    let mut b = Builder {
+        records: Vec::new(),
+    };
 
     for (k, rv, t) in camera_cases() {
         let mut pts: Vec<[f32; 3]> = (0..200)
             .map(|_| {
                 let z = uniform(&mut rng, 300.0, 5000.0);
-                [uniform(&mut rng, -0.7, 0.7) * z, uniform(&mut rng, -0.5, 0.5) * z, z]
+                [
+                    uniform(&mut rng, -0.7, 0.7) * z,
+                    uniform(&mut rng, -0.5, 0.5) * z,
+                    z,
+                ]
             })
             .collect();
-        pts.extend([[0.0, 0.0, -100.0], [0.0, 0.0, 0.0], [f32::NAN, 1.0, 1.0], [1e30, 1e30, 1e-3]]);
-        b.add(Group::CameraProject, |w| camera::encode_project(w, &k, rv, t, &pts))?;
+        pts.extend([
+            [0.0, 0.0, -100.0],
+            [0.0, 0.0, 0.0],
+            [f32::NAN, 1.0, 1.0],
+            [1e30, 1e30, 1e-3],
+        ]);
+        b.add(Group::CameraProject, |w| {
+            camera::encode_project(w, &k, rv, t, &pts)
+        })?;
 
         let mut px: Vec<[f32; 2]> = Vec::new();
         for gy in 0..=12 {
@@ -121,12 +135,20 @@ pub fn generate() -> Result<Vec<u8>, VectorError> {
             }
         }
         px.extend([[-5000.0, -5000.0], [f32::INFINITY, 0.0], [320.5, 240.25]]);
-        b.add(Group::CameraUnproject, |w| camera::encode_unproject(w, &k, rv, t, &px))?;
+        b.add(Group::CameraUnproject, |w| {
+            camera::encode_unproject(w, &k, rv, t, &px)
+        })?;
     }
 
     for l in [
-        ArmLengths { upper_mm: 300.0, fore_mm: 250.0 },
-        ArmLengths { upper_mm: 262.5, fore_mm: 281.0 },
+        ArmLengths {
+            upper_mm: 300.0,
+            fore_mm: 250.0,
+        },
+        ArmLengths {
+            upper_mm: 262.5,
+            fore_mm: 281.0,
+        },
     ] {
         let poses: Vec<[f32; 4]> = (0..300)
             .map(|_| {
@@ -138,17 +160,19 @@ pub fn generate() -> Result<Vec<u8>, VectorError> {
                 ]
             })
             .collect();
-        b.add(Group::KinematicsForward, |w| kinematics::encode_forward(w, &l, &poses))?;
+        b.add(Group::KinematicsForward, |w| {
+            kinematics::encode_forward(w, &l, &poses)
+        })?;
         let reach = l.upper_mm + l.fore_mm;
         let mut targets: Vec<[f32; 4]> = (0..300)
             .map(|_| {
                 let r = uniform(&mut rng, 0.0, 1.15) * reach;
-                let (a, e) = (uniform(&mut rng, -3.14, 3.14), uniform(&mut rng, -1.5, 1.5));
+                let (a, e) = (uniform(&mut rng, -PI, PI), uniform(&mut rng, -1.5, 1.5));
                 [
                     r * e.cos() * a.cos(),
                     r * e.cos() * a.sin(),
                     r * e.sin(),
-                    uniform(&mut rng, -3.14, 3.14),
+                    uniform(&mut rng, -PI, PI),
                 ]
             })
             .collect();
@@ -159,9 +183,14 @@ pub fn generate() -> Result<Vec<u8>, VectorError> {
             [f32::NAN, 0.0, 0.0, 0.0],
             [100.0, 100.0, 100.0, f32::INFINITY],
         ]);
-        b.add(Group::KinematicsInverse, |w| kinematics::encode_inverse(w, &l, &targets))?;
+        b.add(Group::KinematicsInverse, |w| {
+            kinematics::encode_inverse(w, &l, &targets)
+        })?;
     }
-    let bad_lengths = ArmLengths { upper_mm: 0.0, fore_mm: 250.0 };
+    let bad_lengths = ArmLengths {
+        upper_mm: 0.0,
+        fore_mm: 250.0,
+    };
     b.add(Group::KinematicsInverse, |w| {
         kinematics::encode_inverse(w, &bad_lengths, &[[0.0, 0.0, -200.0, 0.0]])
     })?;
@@ -186,12 +215,20 @@ pub fn generate() -> Result<Vec<u8>, VectorError> {
         }
     }
     let zero = [([1.0, 2.0, 3.0], 0.0f32); 4];
-    b.add(Group::Particles, |w| particles::encode(w, 1, &zero, [0.1; 3], false))?;
+    b.add(Group::Particles, |w| {
+        particles::encode(w, 1, &zero, [0.1; 3], false)
+    })?;
     let nan = [([1.0, 2.0, 3.0], 1.0f32), ([1.0, 2.0, 3.0], f32::NAN)];
-    b.add(Group::Particles, |w| particles::encode(w, 1, &nan, [0.1; 3], false))?;
+    b.add(Group::Particles, |w| {
+        particles::encode(w, 1, &nan, [0.1; 3], false)
+    })?;
     let ok = [([1.0, 2.0, 3.0], 1.0f32); 3];
-    b.add(Group::Particles, |w| particles::encode(w, 1, &ok, [0.1, -1.0, 0.1], true))?;
-    b.add(Group::Particles, |w| particles::encode(w, 1, &[], [0.1; 3], true))?;
+    b.add(Group::Particles, |w| {
+        particles::encode(w, 1, &ok, [0.1, -1.0, 0.1], true)
+    })?;
+    b.add(Group::Particles, |w| {
+        particles::encode(w, 1, &[], [0.1; 3], true)
+    })?;
 
     b.finish()
 }
@@ -207,7 +244,10 @@ mod tests {
         assert_eq!(a, b);
         let f = vectors::VectorFile::parse(&a).unwrap();
         for g in Group::ALL {
-            assert!(f.records().any(|r| r.group == g.id()), "{g:?} has no vector");
+            assert!(
+                f.records().any(|r| r.group == g.id()),
+                "{g:?} has no vector"
+            );
         }
     }
 }

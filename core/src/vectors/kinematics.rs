@@ -22,14 +22,22 @@ pub fn ik_error_code(e: &IkError) -> u8 {
 }
 
 /// Encodes a forward-kinematics vector's input.
-pub fn encode_forward(w: &mut Writer<'_>, l: &ArmLengths, poses: &[[f32; 4]]) -> Result<(), VectorError> {
+pub fn encode_forward(
+    w: &mut Writer<'_>,
+    l: &ArmLengths,
+    poses: &[[f32; 4]],
+) -> Result<(), VectorError> {
     w.f32s(&[l.upper_mm, l.fore_mm])?;
     w.u32(poses.len() as u32)?;
     poses.iter().try_for_each(|p| w.f32s(p))
 }
 
 /// Encodes an inverse-kinematics vector's input: `(wrist x, y, z, swivel)` per target.
-pub fn encode_inverse(w: &mut Writer<'_>, l: &ArmLengths, targets: &[[f32; 4]]) -> Result<(), VectorError> {
+pub fn encode_inverse(
+    w: &mut Writer<'_>,
+    l: &ArmLengths,
+    targets: &[[f32; 4]],
+) -> Result<(), VectorError> {
     encode_forward(w, l, targets)
 }
 

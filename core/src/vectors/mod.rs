@@ -218,7 +218,10 @@ impl<'a> Writer<'a> {
     }
     /// Appends raw bytes.
     pub fn bytes(&mut self, b: &[u8]) -> Result<(), VectorError> {
-        let end = self.pos.checked_add(b.len()).ok_or(VectorError::OutputFull)?;
+        let end = self
+            .pos
+            .checked_add(b.len())
+            .ok_or(VectorError::OutputFull)?;
         self.buf
             .get_mut(self.pos..end)
             .ok_or(VectorError::OutputFull)?
@@ -290,7 +293,7 @@ impl<'a> VectorFile<'a> {
         let vf = VectorFile { body, records };
         let mut n = 0u32;
         let mut it = vf.iter_checked();
-        while let Some(rec) = it.next() {
+        for rec in it.by_ref() {
             rec?;
             n += 1;
         }
@@ -374,11 +377,11 @@ pub fn check_all(
     mut report: impl FnMut(&GroupReport),
 ) -> (u32, u32) {
     let mut total = (0u32, 0u32);
-    for g in Group::ALL
-        .iter()
-        .map(|g| g.id())
-        .chain(file.records().map(|r| r.group).filter(|id| Group::from_id(*id).is_none()))
-    {
+    for g in Group::ALL.iter().map(|g| g.id()).chain(
+        file.records()
+            .map(|r| r.group)
+            .filter(|id| Group::from_id(*id).is_none()),
+    ) {
         let mut rep = GroupReport {
             group: g,
             ..GroupReport::default()
@@ -413,7 +416,12 @@ pub fn write_header(out: &mut Writer<'_>, total_len: u32, records: u32) -> Resul
 }
 
 /// Writes one record header; the caller appends `input` and `output`.
-pub fn write_record(out: &mut Writer<'_>, group: u16, input: &[u8], output: &[u8]) -> Result<(), VectorError> {
+pub fn write_record(
+    out: &mut Writer<'_>,
+    group: u16,
+    input: &[u8],
+    output: &[u8],
+) -> Result<(), VectorError> {
     out.u16(group)?;
     out.u32(u32::try_from(input.len()).map_err(|_| VectorError::OutputFull)?)?;
     out.u32(u32::try_from(output.len()).map_err(|_| VectorError::OutputFull)?)?;
@@ -431,20 +439,28 @@ mod tests {
     #[test]
     fn committed_vectors_recompute_identically() {
         let f = VectorFile::parse(FILE).unwrap();
-        assert!(f.len() > 0);
+        assert!(!f.is_empty());
         let mut scratch = std::vec![0u8; 1 << 20];
         let mut groups = 0;
-        let (n, same) = check_all(&f, &mut scratch, || 0, |r| {
-            groups += 1;
-            assert_eq!(r.identical, r.vectors, "group {} differs", r.group);
-        });
+        let (n, same) = check_all(
+            &f,
+            &mut scratch,
+            || 0,
+            |r| {
+                groups += 1;
+                assert_eq!(r.identical, r.vectors, "group {} differs", r.group);
+            },
+        );
         assert_eq!(n, same);
         assert_eq!(groups, Group::ALL.len(), "every group has vectors");
     }
 
     #[test]
     fn corrupted_files_are_refused_or_detected() {
-        assert_eq!(VectorFile::parse(b"nope").unwrap_err(), VectorError::BadMagic);
+        assert_eq!(
+            VectorFile::parse(b"nope").unwrap_err(),
+            VectorError::BadMagic
+        );
         assert_eq!(
             VectorFile::parse(&FILE[..FILE.len() - 1]).unwrap_err(),
             VectorError::Truncated
@@ -471,6 +487,9 @@ mod tests {
                 let _ = compute(g.id(), &junk, &mut out);
             }
         }
-        assert_eq!(compute(999, &[], &mut out), Err(VectorError::UnknownGroup(999)));
+        assert_eq!(
+            compute(999, &[], &mut out),
+            Err(VectorError::UnknownGroup(999))
+        );
     }
 }

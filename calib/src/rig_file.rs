@@ -1,0 +1,217 @@
+//! The rig file: a [`StereoRig`] as TOML for people, and as the versioned postcard blob the
+//! board loads. One loader per format; both validate every camera on the way in.
+//!
+//! TOML layout (`format` and `version` first, then the rig as core serialises it):
+//! ```toml
+//! format = "gesticam-rig"
+//! version = 1
+//! left_height_above_floor_mm = 1500.0
+//! [left.intrinsics]
+//! fx = 536.07 ...
+//! [left.extrinsics]
+//! rotation = { m = [[1.0, 0.0, 0.0], ...] }
+//! translation_mm = { x = 0.0, y = 0.0, z = 0.0 }
+//! ```
+
+use gesticam_core::camera::{RIG_BLOB_MAX_BYTES, RigBlobError, StereoRig};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The `format` value of a rig file.
+pub const FORMAT: &str = "gesticam-rig";
+/// The rig file version this build reads and writes.
+pub const VERSION: u32 = 1;
+
+/// A rig file problem, naming the file.
+#[derive(Debug, thiserror::Error)]
+pub enum RigFileError {
+    /// Reading or writing failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The TOML is malformed or a camera is invalid.
+    #[error("{path}: {what}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        what: String,
+    },
+    /// The postcard blob was rejected.
+    #[error("{path}: {source}")]
+    Blob {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: RigBlobError,
+    },
+}
+
+#[derive(Serialize, Deserialize)]
+struct TomlRig {
+    format: String,
+    version: u32,
+    #[serde(flatten)]
+    rig: StereoRig,
+}
+
+/// The rig as TOML text.
+pub fn to_toml(rig: &StereoRig) -> Result<String, String> {
+    toml::to_string_pretty(&TomlRig {
+        format: FORMAT.into(),
+        version: VERSION,
+        rig: *rig,
+    })
+    .map_err(|e| e.to_string())
+}
+
+/// Parses rig TOML text; `path` names the source in errors.
+pub fn from_toml(text: &str, path: &Path) -> Result<StereoRig, RigFileError> {
+    let invalid = |what: String| RigFileError::Invalid {
+        path: path.to_path_buf(),
+        what,
+    };
+    #[derive(Deserialize)]
+    struct Head {
+        format: Option<String>,
+        version: Option<u32>,
+    }
+    let head: Head = toml::from_str(text).map_err(|e| invalid(e.to_string()))?;
+    if head.format.as_deref() != Some(FORMAT) {
+        return Err(invalid(format!(
+            "format is {:?}, expected \"{FORMAT}\"",
+            head.format
+        )));
+    }
+    if head.version != Some(VERSION) {
+        return Err(invalid(format!(
+            "version {:?}, this build reads {VERSION}",
+            head.version
+        )));
+    }
+    let r: TomlRig = toml::from_str(text).map_err(|e| invalid(e.to_string()))?;
+    if !r.rig.left_height_above_floor_mm.is_finite() {
+        return Err(invalid("left_height_above_floor_mm is not finite".into()));
+    }
+    Ok(r.rig)
+}
+
+/// Reads a rig TOML file.
+pub fn load_toml(path: &Path) -> Result<StereoRig, RigFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| RigFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    from_toml(&text, path)
+}
+
+/// Writes a rig TOML file.
+pub fn save_toml(path: &Path, rig: &StereoRig) -> Result<(), RigFileError> {
+    let text = to_toml(rig).map_err(|what| RigFileError::Invalid {
+        path: path.to_path_buf(),
+        what,
+    })?;
+    std::fs::write(path, text).map_err(|source| RigFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The board's postcard blob of a rig.
+pub fn to_blob(rig: &StereoRig) -> Result<Vec<u8>, RigBlobError> {
+    let mut buf = [0u8; RIG_BLOB_MAX_BYTES];
+    let n = rig.to_postcard(&mut buf)?;
+    Ok(buf[..n].to_vec())
+}
+
+/// Writes the postcard blob.
+pub fn save_blob(path: &Path, rig: &StereoRig) -> Result<(), RigFileError> {
+    let blob = to_blob(rig).map_err(|source| RigFileError::Blob {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    std::fs::write(path, blob).map_err(|source| RigFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Reads a postcard blob.
+pub fn load_blob(path: &Path) -> Result<StereoRig, RigFileError> {
+    let bytes = std::fs::read(path).map_err(|source| RigFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    StereoRig::from_postcard(&bytes).map_err(|source| RigFileError::Blob {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gesticam_core::camera::{Camera, Distortion, Extrinsics, Intrinsics};
+    use gesticam_core::math::{Mat3, Vec3};
+
+    fn rig() -> StereoRig {
+        let k = Intrinsics {
+            fx: 536.07,
+            fy: 536.02,
+            cx: 342.37,
+            cy: 235.54,
+            skew: 0.0,
+            distortion: Distortion::from_array([-0.2651, -0.0467, 0.00183, -0.00031, 0.2523]),
+            width: 640,
+            height: 480,
+        };
+        let right = Extrinsics {
+            rotation: Mat3::from_rotation_vector(Vec3::new(0.00456, 0.00315, -0.00382)),
+            translation_mm: Vec3::new(-100.14, 1.16, -0.01),
+        };
+        StereoRig {
+            left: Camera::new(k, Extrinsics::IDENTITY).unwrap(),
+            right: Camera::new(k, right).unwrap(),
+            left_height_above_floor_mm: 1432.5,
+        }
+    }
+
+    #[test]
+    fn toml_to_postcard_to_core_is_exact() {
+        let r = rig();
+        let text = to_toml(&r).unwrap();
+        let back = from_toml(&text, Path::new("rig.toml")).unwrap();
+        assert_eq!(back, r);
+        let blob = to_blob(&back).unwrap();
+        assert_eq!(StereoRig::from_postcard(&blob).unwrap(), r);
+    }
+
+    #[test]
+    fn bad_toml_names_the_file_and_problem() {
+        let text = to_toml(&rig()).unwrap();
+        let e = from_toml(
+            &text.replace("version = 1", "version = 7"),
+            Path::new("a.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("a.toml:") && e.contains("version"), "{e}");
+        let e = from_toml("format = 3", Path::new("b.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("b.toml:"), "{e}");
+        let bad_focal = text.replacen("fx = 536.", "fx = -536.", 1);
+        let e = from_toml(&bad_focal, Path::new("c.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("fx"), "{e}");
+        let e = load_toml(Path::new("/nonexistent/rig.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("/nonexistent/rig.toml"), "{e}");
+    }
+}
