@@ -6,4 +6,10 @@
 //! - [`rig_file`]: the human-readable rig file (TOML), and the postcard blob the board loads.
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
+pub mod chessboard;
+pub mod lm;
+pub mod model;
+pub mod mono;
 pub mod rig_file;
+pub mod stereo;
+pub mod subpix;
