@@ -10,6 +10,8 @@ pub mod chessboard;
 pub mod lm;
 pub mod model;
 pub mod mono;
+pub mod opencv_yaml;
+pub mod points_csv;
 pub mod rig_file;
 pub mod stereo;
 pub mod subpix;
