@@ -973,3 +973,15 @@ pub fn load_gray(path: &std::path::Path) -> Result<Gray, String> {
     Gray::from_u8(img.width() as usize, img.height() as usize, img.as_raw())
         .ok_or_else(|| format!("{}: image buffer has the wrong size", path.display()))
 }
+
+/// Reads an image and detects the pattern; the error names the file and the reason.
+pub fn detect_file(
+    path: &std::path::Path,
+    pattern: Pattern,
+    p: &DetectParams,
+) -> Result<(Vec<[f32; 2]>, (usize, usize)), String> {
+    let g = load_gray(path)?;
+    detect(&g, pattern, p)
+        .map(|c| (c, (g.width, g.height)))
+        .map_err(|e| format!("{}: {e}", path.display()))
+}

@@ -7,6 +7,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
 pub mod chessboard;
+pub mod draw;
 pub mod lm;
 pub mod model;
 pub mod mono;

@@ -8,6 +8,8 @@
 //! else; it never panics. [`to_yaml`] writes every number with 17 significant digits, so export →
 //! import is exact.
 
+use gesticam_core::camera::{Camera, CameraError, Distortion, Extrinsics, Intrinsics, StereoRig};
+use gesticam_core::math::{Mat3, Vec3};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -233,6 +235,75 @@ impl OpenCvStereo {
             files.push((parse(&text, path)?, path));
         }
         OpenCvStereo::from_files(&files)
+    }
+}
+
+impl OpenCvStereo {
+    /// The rig of an OpenCV calibration whose `T` is in mm, for images of `width × height`.
+    /// The world frame is the left camera's, as in [`crate::rig_file::rig_from_stereo`].
+    pub fn to_rig(
+        &self,
+        width: u16,
+        height: u16,
+        left_height_above_floor_mm: f32,
+    ) -> Result<StereoRig, CameraError> {
+        let k = |m: &[[f64; 3]; 3], d: &[f64; 5]| Intrinsics {
+            fx: m[0][0] as f32,
+            fy: m[1][1] as f32,
+            cx: m[0][2] as f32,
+            cy: m[1][2] as f32,
+            skew: m[0][1] as f32,
+            distortion: Distortion::from_array(d.map(|x| x as f32)),
+            width,
+            height,
+        };
+        let mut r = [[0.0f32; 3]; 3];
+        for (i, row) in r.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = self.r[i][j] as f32;
+            }
+        }
+        if !left_height_above_floor_mm.is_finite() {
+            return Err(CameraError::NonFinite("left_height_above_floor_mm"));
+        }
+        Ok(StereoRig {
+            left: Camera::new(k(&self.m1, &self.d1), Extrinsics::IDENTITY)?,
+            right: Camera::new(
+                k(&self.m2, &self.d2),
+                Extrinsics {
+                    rotation: Mat3 { m: r },
+                    translation_mm: Vec3::new(self.t[0] as f32, self.t[1] as f32, self.t[2] as f32),
+                },
+            )?,
+            left_height_above_floor_mm,
+        })
+    }
+
+    /// OpenCV's form of a rig: the right camera relative to the left (`T` in mm).
+    pub fn from_rig(rig: &StereoRig) -> OpenCvStereo {
+        let km = |c: &Camera| {
+            let k = c.intrinsics();
+            [
+                [k.fx as f64, k.skew as f64, k.cx as f64],
+                [0.0, k.fy as f64, k.cy as f64],
+                [0.0, 0.0, 1.0],
+            ]
+        };
+        let kd = |c: &Camera| c.intrinsics().distortion.to_array().map(|x| x as f64);
+        // Relative pose: X_r = R_r R_lᵀ X_l + (T_r − R_r R_lᵀ T_l).
+        let (el, er) = (rig.left.extrinsics(), rig.right.extrinsics());
+        let m64 = |m: &Mat3| nalgebra::Matrix3::from_fn(|i, j| m.m[i][j] as f64);
+        let v64 = |v: &Vec3| nalgebra::Vector3::new(v.x as f64, v.y as f64, v.z as f64);
+        let rel = m64(&er.rotation) * m64(&el.rotation).transpose();
+        let t = v64(&er.translation_mm) - rel * v64(&el.translation_mm);
+        OpenCvStereo {
+            m1: km(&rig.left),
+            d1: kd(&rig.left),
+            m2: km(&rig.right),
+            d2: kd(&rig.right),
+            r: [0, 1, 2].map(|i| [0, 1, 2].map(|j| rel[(i, j)])),
+            t: [t[0], t[1], t[2]],
+        }
     }
 }
 

@@ -13,7 +13,13 @@
 //! translation_mm = { x = 0.0, y = 0.0, z = 0.0 }
 //! ```
 
-use gesticam_core::camera::{RIG_BLOB_MAX_BYTES, RigBlobError, StereoRig};
+use crate::model::IntrinsicParams;
+use crate::stereo::StereoCalibration;
+use gesticam_core::camera::{
+    Camera, CameraError, Distortion, Extrinsics, Intrinsics, RIG_BLOB_MAX_BYTES, RigBlobError,
+    StereoRig,
+};
+use gesticam_core::math::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -57,6 +63,71 @@ struct TomlRig {
     version: u32,
     #[serde(flatten)]
     rig: StereoRig,
+}
+
+/// Core intrinsics (f32) of estimated `f64` intrinsics.
+pub fn core_intrinsics(
+    k: &IntrinsicParams,
+    width: u32,
+    height: u32,
+) -> Result<Intrinsics, CameraError> {
+    let narrow = |w: u32| u16::try_from(w).map_err(|_| CameraError::EmptyImage);
+    let d = k.distortion;
+    let out = Intrinsics {
+        fx: k.fx as f32,
+        fy: k.fy as f32,
+        cx: k.cx as f32,
+        cy: k.cy as f32,
+        skew: k.skew as f32,
+        distortion: Distortion::from_array([
+            d[0] as f32,
+            d[1] as f32,
+            d[2] as f32,
+            d[3] as f32,
+            d[4] as f32,
+        ]),
+        width: narrow(width)?,
+        height: narrow(height)?,
+    };
+    out.validate()?;
+    Ok(out)
+}
+
+/// The rig of a stereo calibration. The world frame is the left camera's (left extrinsics are
+/// the identity); the right camera's pose is `X_right = R · X_left + T`, with `T` converted to mm
+/// by `unit_mm` (mm per unit of the object points: 1 when the board was given in mm).
+pub fn rig_from_stereo(
+    s: &StereoCalibration,
+    unit_mm: f64,
+    left_height_above_floor_mm: f32,
+) -> Result<StereoRig, CameraError> {
+    let r = crate::model::rotation_from_vector(s.rotation_vector);
+    let mut m = [[0.0f32; 3]; 3];
+    for (i, row) in m.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = r[(i, j)] as f32;
+        }
+    }
+    let t = s.translation.map(|x| (x * unit_mm) as f32);
+    let left = Camera::new(
+        core_intrinsics(&s.left.intrinsics, s.left.width, s.left.height)?,
+        Extrinsics::IDENTITY,
+    )?;
+    let right = Camera::new(
+        core_intrinsics(&s.right.intrinsics, s.right.width, s.right.height)?,
+        Extrinsics {
+            rotation: Mat3 { m },
+            translation_mm: Vec3::new(t[0], t[1], t[2]),
+        },
+    )?;
+    if !left_height_above_floor_mm.is_finite() {
+        return Err(CameraError::NonFinite("left_height_above_floor_mm"));
+    }
+    Ok(StereoRig {
+        left,
+        right,
+        left_height_above_floor_mm,
+    })
 }
 
 /// The rig as TOML text.

@@ -4,6 +4,7 @@
 //! keeps clocks and threads, and feeds [`gesticam_core`] — which knows none of these — with
 //! validated data.
 //!
+//! - [`calibrate_cmd`]: `gesticam calibrate`, chessboard images or correspondences to a rig.
 //! - [`data`]: where the shared real data sets are (`GESTICAM_DATA`) and how tests skip or fail
 //!   when they are missing.
 //! - [`msrc12`]: the one loader of MSRC-12 Kinect recordings (`.csv`, `.csv.gz`, `.tagstream`).
@@ -11,6 +12,7 @@
 //! - [`vectors`]: the generator of the shared test vectors (`gesticam vectors generate`).
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
+pub mod calibrate_cmd;
 pub mod data;
 pub mod msrc12;
 pub mod torso;

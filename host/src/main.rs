@@ -21,6 +21,8 @@ enum Command {
         #[command(subcommand)]
         action: VectorsAction,
     },
+    /// Stereo (or mono) calibration from chessboard images, correspondences or OpenCV YAML.
+    Calibrate(gesticam_host::calibrate_cmd::CalibrateArgs),
 }
 
 #[derive(Subcommand)]
@@ -84,6 +86,7 @@ fn main() -> Result<()> {
                 println!("all {n} vectors identical");
             }
         },
+        Command::Calibrate(args) => gesticam_host::calibrate_cmd::run(&args)?,
     }
     Ok(())
 }

@@ -1,0 +1,712 @@
+//! `gesticam calibrate`: chessboard images or correspondence CSVs (or an OpenCV calibration) in,
+//! a calibration report and a rig file out.
+//!
+//! ```text
+//! gesticam calibrate --pattern 9x6 --square-mm 30 --left 'left*.jpg' [--right 'right*.jpg'] --out rig.toml [--json]
+//! gesticam calibrate --points left.csv [--points-right right.csv] --image-size 640x480 --out rig.toml
+//! gesticam calibrate --import-opencv intrinsics.yml extrinsics.yml --image-size 640x480 --out rig.toml
+//! ```
+//!
+//! Images are paired in sorted file-name order; an image whose board is not found is reported
+//! (file and reason) and left out — with `--strict` it is an error. `--json` prints one object
+//! (see [`report_json`]); otherwise a report like Bouguet's toolbox prints. Every failure is one
+//! line naming the file and what is wrong.
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use gesticam_calib::chessboard::{DetectParams, Pattern, detect_file};
+use gesticam_calib::lm::LmParams;
+use gesticam_calib::model::{IntrinsicParams, Pose, project, rotation_from_vector};
+use gesticam_calib::mono::{self, CalibOptions, CameraCalibration, View};
+use gesticam_calib::opencv_yaml::{self, OpenCvStereo};
+use gesticam_calib::stereo::{self, StereoCalibration, StereoOptions};
+use gesticam_calib::{draw, points_csv, rig_file};
+use gesticam_core::camera::StereoRig;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `gesticam calibrate`.
+#[derive(Args, Debug)]
+pub struct CalibrateArgs {
+    /// Inner corners of the chessboard, COLSxROWS.
+    #[arg(long, default_value = "9x6")]
+    pub pattern: String,
+    /// Side of one square in mm.
+    #[arg(long, default_value_t = 30.0)]
+    pub square_mm: f64,
+    /// Left (reference) camera images: a quoted glob ('left*.jpg') or a list of files.
+    #[arg(long, num_args = 1..)]
+    pub left: Vec<String>,
+    /// Right camera images, paired with --left in sorted order.
+    #[arg(long, num_args = 1..)]
+    pub right: Vec<String>,
+    /// Left camera correspondences: CSV `view,X,Y,Z,u,v` (Z = 0, planar target).
+    #[arg(long)]
+    pub points: Option<PathBuf>,
+    /// Right camera correspondences (views paired with --points by view id).
+    #[arg(long)]
+    pub points_right: Option<PathBuf>,
+    /// mm per unit of the CSV object points (rig translations are in mm).
+    #[arg(long, default_value_t = 1.0)]
+    pub points_unit_mm: f64,
+    /// An OpenCV stereo calibration (FileStorage YAML with M1 D1 M2 D2 R T; T in mm), one file or
+    /// intrinsics.yml + extrinsics.yml. Needs --image-size.
+    #[arg(long, num_args = 1..=2)]
+    pub import_opencv: Vec<PathBuf>,
+    /// Image size WIDTHxHEIGHT for --points and --import-opencv.
+    #[arg(long)]
+    pub image_size: Option<String>,
+    /// Distortion terms estimated, of k1,k2,p1,p2,k3 (the rest held at zero); `none` for none.
+    #[arg(long, default_value = "k1,k2,p1,p2,k3")]
+    pub distortion: String,
+    /// Estimate the skew too (default: held at zero, as OpenCV and Bouguet do).
+    #[arg(long)]
+    pub skew: bool,
+    /// Keep each camera's mono intrinsics fixed in the stereo refinement.
+    #[arg(long)]
+    pub fix_intrinsics: bool,
+    /// Height of the left camera above the floor in mm (the thesis's one set-up input).
+    #[arg(long, default_value_t = 0.0)]
+    pub height_mm: f32,
+    /// Where to write the rig file (TOML); needs a stereo pair.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the board's postcard blob here.
+    #[arg(long)]
+    pub blob: Option<PathBuf>,
+    /// Also write the calibration as OpenCV FileStorage YAML (M1 D1 M2 D2 R T, T in mm).
+    #[arg(long)]
+    pub export_opencv: Option<PathBuf>,
+    /// Write one PNG per view with detected corners and reprojections into this folder.
+    #[arg(long)]
+    pub draw: Option<PathBuf>,
+    /// Print one JSON object instead of the report.
+    #[arg(long)]
+    pub json: bool,
+    /// Fail when any image's board is not found (default: report it and go on).
+    #[arg(long)]
+    pub strict: bool,
+    /// Sub-pixel window half size (the window is 2n+1 square; OpenCV's winSize is this n).
+    #[arg(long, default_value_t = 5)]
+    pub subpix_half_window: usize,
+    /// Gaussian blur before corner detection, pixels.
+    #[arg(long, default_value_t = 1.5)]
+    pub blur_sigma: f32,
+    /// Most Levenberg–Marquardt iterations.
+    #[arg(long, default_value_t = 200)]
+    pub max_iterations: usize,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| anyhow!("--image-size {s:?} is not WIDTHxHEIGHT, e.g. 640x480"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .with_context(|| format!("--image-size {s:?}"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .with_context(|| format!("--image-size {s:?}"))?;
+    if w == 0 || h == 0 || w > u16::MAX as u32 || h > u16::MAX as u32 {
+        bail!("--image-size {s:?}: sides must be 1..=65535");
+    }
+    Ok((w, h))
+}
+
+/// Parses `--distortion`: which of `[k1, k2, p1, p2, k3]` are estimated.
+pub fn parse_distortion(s: &str) -> Result<[bool; 5]> {
+    let names = ["k1", "k2", "p1", "p2", "k3"];
+    let mut out = [false; 5];
+    if s.trim() == "none" {
+        return Ok(out);
+    }
+    for t in s.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+        let i = names
+            .iter()
+            .position(|n| n.eq_ignore_ascii_case(t))
+            .ok_or_else(|| anyhow!("--distortion: unknown term {t:?} (use k1,k2,p1,p2,k3)"))?;
+        out[i] = true;
+    }
+    Ok(out)
+}
+
+fn wildcard(pat: &[u8], s: &[u8]) -> bool {
+    match (pat.first(), s.first()) {
+        (None, None) => true,
+        (Some(b'*'), _) => wildcard(&pat[1..], s) || (!s.is_empty() && wildcard(pat, &s[1..])),
+        (Some(b'?'), Some(_)) => wildcard(&pat[1..], &s[1..]),
+        (Some(a), Some(b)) if a == b => wildcard(&pat[1..], &s[1..]),
+        _ => false,
+    }
+}
+
+/// Expands `*` and `?` in the last path component of each argument; plain paths pass through.
+/// The result is sorted by file name within each argument.
+pub fn expand(args: &[String], flag: &str) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for a in args {
+        let p = Path::new(a);
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if !name.contains(['*', '?']) {
+            out.push(p.to_path_buf());
+            continue;
+        }
+        let dir = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let mut found: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .with_context(|| format!("{flag} {a}: cannot list {}", dir.display()))?
+            .filter_map(|e| e.ok())
+            .filter(|e| {
+                e.file_name()
+                    .to_str()
+                    .is_some_and(|n| wildcard(name.as_bytes(), n.as_bytes()))
+            })
+            .map(|e| e.path())
+            .collect();
+        found.sort();
+        if found.is_empty() {
+            bail!("{flag} {a}: no file matches");
+        }
+        out.extend(found);
+    }
+    Ok(out)
+}
+
+/// Detected views of one camera: the views found and, per input image, the failure if any.
+struct Detected {
+    views: Vec<Option<(View, PathBuf)>>,
+    failures: Vec<(PathBuf, String)>,
+    size: Option<(u32, u32)>,
+}
+
+fn detect_all(
+    paths: &[PathBuf],
+    pattern: Pattern,
+    square: f64,
+    p: &DetectParams,
+    bar: &indicatif::ProgressBar,
+) -> Result<Detected> {
+    let mut views = Vec::new();
+    let mut failures = Vec::new();
+    let mut size: Option<(u32, u32)> = None;
+    for path in paths {
+        bar.set_message(path.display().to_string());
+        match detect_file(path, pattern, p) {
+            Ok((corners, (w, h))) => {
+                let s = (w as u32, h as u32);
+                if let Some(prev) = size {
+                    if prev != s {
+                        bail!(
+                            "{}: image is {}x{}, the others {}x{}",
+                            path.display(),
+                            s.0,
+                            s.1,
+                            prev.0,
+                            prev.1
+                        );
+                    }
+                }
+                size = Some(s);
+                views.push(Some((
+                    View {
+                        name: path.display().to_string(),
+                        object: pattern.object_points(square),
+                        image: corners.iter().map(|c| [c[0] as f64, c[1] as f64]).collect(),
+                    },
+                    path.clone(),
+                )));
+            }
+            Err(e) => {
+                if e.contains("cannot read image") {
+                    bail!("{e}");
+                }
+                failures.push((path.clone(), e));
+                views.push(None);
+            }
+        }
+        bar.inc(1);
+    }
+    Ok(Detected {
+        views,
+        failures,
+        size,
+    })
+}
+
+/// Everything a run produced, for the report.
+struct Outcome {
+    cameras: Vec<CameraCalibration>,
+    views: Vec<Vec<View>>,
+    images: Vec<Vec<Option<PathBuf>>>,
+    stereo: Option<StereoCalibration>,
+    failures: Vec<(PathBuf, String)>,
+    unit: &'static str,
+    unit_mm: f64,
+    cols: usize,
+}
+
+fn select_poses(c: &CameraCalibration, idx: &[usize]) -> CameraCalibration {
+    CameraCalibration {
+        poses: idx.iter().map(|&i| c.poses[i]).collect(),
+        per_view_rms_px: idx.iter().map(|&i| c.per_view_rms_px[i]).collect(),
+        ..c.clone()
+    }
+}
+
+/// Calibrates mono or stereo from views; `pairs[i] = (left index, right index)`.
+fn calibrate_views(
+    left: Vec<View>,
+    right: Option<(Vec<View>, Vec<(usize, usize)>)>,
+    size_l: (u32, u32),
+    size_r: (u32, u32),
+    opts: &CalibOptions,
+    sopts: &StereoOptions,
+) -> Result<(
+    Vec<CameraCalibration>,
+    Vec<Vec<View>>,
+    Option<StereoCalibration>,
+)> {
+    let cl = mono::calibrate(&left, size_l.0, size_l.1, opts)
+        .map_err(|e| anyhow!("left camera: {e}"))?;
+    let Some((right, pairs)) = right else {
+        return Ok((vec![cl], vec![left], None));
+    };
+    let cr = mono::calibrate(&right, size_r.0, size_r.1, opts)
+        .map_err(|e| anyhow!("right camera: {e}"))?;
+    let li: Vec<usize> = pairs.iter().map(|p| p.0).collect();
+    let ri: Vec<usize> = pairs.iter().map(|p| p.1).collect();
+    let lv: Vec<View> = li.iter().map(|&i| left[i].clone()).collect();
+    let rv: Vec<View> = ri.iter().map(|&i| right[i].clone()).collect();
+    let s = stereo::calibrate(
+        &lv,
+        &rv,
+        &select_poses(&cl, &li),
+        &select_poses(&cr, &ri),
+        sopts,
+    )
+    .map_err(|e| anyhow!("stereo: {e}"))?;
+    Ok((vec![s.left.clone(), s.right.clone()], vec![lv, rv], Some(s)))
+}
+
+fn run_images(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> Result<Outcome> {
+    let pattern = Pattern::parse(&a.pattern).map_err(|e| anyhow!("--pattern: {e}"))?;
+    if !(a.square_mm > 0.0 && a.square_mm.is_finite()) {
+        bail!("--square-mm {} must be a positive length", a.square_mm);
+    }
+    let dp = DetectParams {
+        blur_sigma_px: a.blur_sigma,
+        subpix: gesticam_calib::subpix::SubPixParams {
+            half_window: a.subpix_half_window,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let lp = expand(&a.left, "--left")?;
+    let rp = expand(&a.right, "--right")?;
+    if !rp.is_empty() && rp.len() != lp.len() {
+        bail!(
+            "--left gives {} images but --right {}: pairs need the same count",
+            lp.len(),
+            rp.len()
+        );
+    }
+    let bar = indicatif::ProgressBar::new((lp.len() + rp.len()) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("detecting {bar:30} {pos}/{len} {wide_msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let dl = detect_all(&lp, pattern, a.square_mm, &dp, &bar)?;
+    let dr = if rp.is_empty() {
+        None
+    } else {
+        Some(detect_all(&rp, pattern, a.square_mm, &dp, &bar)?)
+    };
+    bar.finish_and_clear();
+    let mut failures = dl.failures.clone();
+    if let Some(d) = &dr {
+        failures.extend(d.failures.clone());
+    }
+    if a.strict && !failures.is_empty() {
+        let (f, why) = &failures[0];
+        bail!(
+            "{why} (--strict; {} image(s) failed, first {})",
+            failures.len(),
+            f.display()
+        );
+    }
+    let compact = |d: &Detected| -> (Vec<View>, Vec<Option<usize>>, Vec<PathBuf>) {
+        let mut v = Vec::new();
+        let mut idx = Vec::new();
+        let mut paths = Vec::new();
+        for x in &d.views {
+            match x {
+                Some((view, p)) => {
+                    idx.push(Some(v.len()));
+                    v.push(view.clone());
+                    paths.push(p.clone());
+                }
+                None => idx.push(None),
+            }
+        }
+        (v, idx, paths)
+    };
+    let (lv, lidx, lpaths) = compact(&dl);
+    if lv.len() < mono::MIN_VIEWS {
+        bail!(
+            "left camera: the board was found in {} of {} images, calibration needs at least {}{}",
+            lv.len(),
+            lp.len(),
+            mono::MIN_VIEWS,
+            failures
+                .first()
+                .map(|(_, w)| format!(" (e.g. {w})"))
+                .unwrap_or_default()
+        );
+    }
+    let size_l = dl.size.unwrap_or((0, 0));
+    let (right, size_r, rpaths) = match &dr {
+        None => (None, size_l, Vec::new()),
+        Some(d) => {
+            let (rv, ridx, rpaths) = compact(d);
+            let pairs: Vec<(usize, usize)> = lidx
+                .iter()
+                .zip(&ridx)
+                .filter_map(|(l, r)| Some(((*l)?, (*r)?)))
+                .collect();
+            (Some((rv, pairs)), d.size.unwrap_or(size_l), rpaths)
+        }
+    };
+    let pair_paths: Option<(Vec<PathBuf>, Vec<PathBuf>)> = right.as_ref().map(|(_, pairs)| {
+        (
+            pairs.iter().map(|p| lpaths[p.0].clone()).collect(),
+            pairs.iter().map(|p| rpaths[p.1].clone()).collect(),
+        )
+    });
+    let (cameras, views, stereo) = calibrate_views(lv, right, size_l, size_r, opts, sopts)?;
+    let images = match pair_paths {
+        Some((l, r)) => vec![
+            l.into_iter().map(Some).collect(),
+            r.into_iter().map(Some).collect(),
+        ],
+        None => vec![lpaths.into_iter().map(Some).collect()],
+    };
+    Ok(Outcome {
+        cameras,
+        views,
+        images,
+        stereo,
+        failures,
+        unit: "mm",
+        unit_mm: 1.0,
+        cols: pattern.cols,
+    })
+}
+
+fn run_points(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> Result<Outcome> {
+    let size = parse_size(
+        a.image_size
+            .as_deref()
+            .ok_or_else(|| anyhow!("--points needs --image-size WIDTHxHEIGHT"))?,
+    )?;
+    if !(a.points_unit_mm > 0.0 && a.points_unit_mm.is_finite()) {
+        bail!("--points-unit-mm {} must be positive", a.points_unit_mm);
+    }
+    let Some(lpath) = &a.points else {
+        bail!("no input: give --left images, --points CSV or --import-opencv YAML");
+    };
+    let l = points_csv::load(lpath).map_err(|e| anyhow!(e))?;
+    let lv: Vec<View> = l.iter().map(|(_, v)| v.clone()).collect();
+    let right = match &a.points_right {
+        None => None,
+        Some(rpath) => {
+            let r = points_csv::load(rpath).map_err(|e| anyhow!(e))?;
+            let pairs: Vec<(usize, usize)> = l
+                .iter()
+                .enumerate()
+                .filter_map(|(i, (id, _))| r.iter().position(|(rid, _)| rid == id).map(|j| (i, j)))
+                .collect();
+            if pairs.len() < mono::MIN_VIEWS {
+                bail!(
+                    "{} and {}: {} view ids in common, stereo needs at least {}",
+                    lpath.display(),
+                    rpath.display(),
+                    pairs.len(),
+                    mono::MIN_VIEWS
+                );
+            }
+            Some((r.into_iter().map(|(_, v)| v).collect::<Vec<_>>(), pairs))
+        }
+    };
+    let (cameras, views, stereo) = calibrate_views(lv, right, size, size, opts, sopts)?;
+    let images = views.iter().map(|v| vec![None; v.len()]).collect();
+    Ok(Outcome {
+        cameras,
+        views,
+        images,
+        stereo,
+        failures: Vec::new(),
+        unit: "unit",
+        unit_mm: a.points_unit_mm,
+        cols: 0,
+    })
+}
+
+fn intr_json(k: &IntrinsicParams) -> serde_json::Value {
+    json!({"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy, "skew": k.skew, "distortion": k.distortion})
+}
+
+/// The `--json` object: `cameras` (left first: `fx fy cx cy skew distortion rms uncertainty
+/// per_view_rms`, plus `views`), `stereo` for a pair (`rotation_vector`, `translation` in the
+/// square's unit, `rms`, their 3σ and `per_view_rms`), and `failed` (`file`, `reason`).
+fn report_json(o: &Outcome) -> serde_json::Value {
+    let cams: Vec<serde_json::Value> = o
+        .cameras
+        .iter()
+        .zip(&o.views)
+        .map(|(c, v)| {
+            let mut j = intr_json(&c.intrinsics);
+            j["rms"] = json!(c.rms_px);
+            j["uncertainty"] = intr_json(&c.uncertainty_3sigma);
+            j["per_view_rms"] = json!(c.per_view_rms_px);
+            j["views"] = json!(v.iter().map(|v| v.name.clone()).collect::<Vec<_>>());
+            j["image_size"] = json!([c.width, c.height]);
+            j
+        })
+        .collect();
+    let mut out = json!({ "cameras": cams });
+    if let Some(s) = &o.stereo {
+        out["stereo"] = json!({
+            "rotation_vector": s.rotation_vector,
+            "translation": s.translation,
+            "rms": s.rms_px,
+            "uncertainty": {"rotation_vector": s.rotation_vector_3sigma, "translation": s.translation_3sigma},
+            "per_view_rms": s.per_view_rms_px,
+        });
+    }
+    out["failed"] = json!(
+        o.failures
+            .iter()
+            .map(|(f, r)| json!({"file": f.display().to_string(), "reason": r}))
+            .collect::<Vec<_>>()
+    );
+    out
+}
+
+fn fmt_pair(a: f64, b: f64) -> String {
+    format!("[ {a:9.3} {b:9.3} ]")
+}
+
+fn report_text(o: &Outcome) -> String {
+    let mut s = String::new();
+    let names = ["left", "right"];
+    for (i, (c, v)) in o.cameras.iter().zip(&o.views).enumerate() {
+        let k = &c.intrinsics;
+        let u = &c.uncertainty_3sigma;
+        let n: usize = v.iter().map(|v| v.object.len()).sum();
+        let title = if o.stereo.is_some() {
+            " (after stereo optimisation)"
+        } else {
+            ""
+        };
+        s += &format!(
+            "\nCalibration results, {} camera{title}: {} views, {n} points, {}x{} images, uncertainties 3σ\n",
+            names.get(i).unwrap_or(&"?"),
+            v.len(),
+            c.width,
+            c.height
+        );
+        s += &format!(
+            "  Focal length:     fc = {} ± {}\n",
+            fmt_pair(k.fx, k.fy),
+            fmt_pair(u.fx, u.fy)
+        );
+        s += &format!(
+            "  Principal point:  cc = {} ± {}\n",
+            fmt_pair(k.cx, k.cy),
+            fmt_pair(u.cx, u.cy)
+        );
+        if c.options.estimate_skew {
+            s += &format!("  Skew:             {:9.4} ± {:9.4} px\n", k.skew, u.skew);
+        } else {
+            s += "  Skew:             0 (fixed)\n";
+        }
+        let d = k.distortion;
+        let du = u.distortion;
+        s += &format!(
+            "  Distortion:       kc = [ {:9.5} {:9.5} {:9.5} {:9.5} {:9.5} ]  (k1 k2 p1 p2 k3)\n                      ± [ {:9.5} {:9.5} {:9.5} {:9.5} {:9.5} ]\n",
+            d[0], d[1], d[2], d[3], d[4], du[0], du[1], du[2], du[3], du[4]
+        );
+        s += &format!(
+            "  Pixel error:      RMS {:.4} px\n  Per view RMS:\n",
+            c.rms_px
+        );
+        for (vv, r) in v.iter().zip(&c.per_view_rms_px) {
+            s += &format!("    {:8.4} px  {}\n", r, vv.name);
+        }
+    }
+    if let Some(st) = &o.stereo {
+        let t = st.translation;
+        let tn = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        let (r, ru, tu) = (
+            st.rotation_vector,
+            st.rotation_vector_3sigma,
+            st.translation_3sigma,
+        );
+        s += &format!(
+            "\nStereo: right camera relative to left, X_right = R X_left + T ({} pairs)\n  Rotation vector:  om = [ {:9.5} {:9.5} {:9.5} ] ± [ {:9.5} {:9.5} {:9.5} ] rad\n  Translation:      T  = [ {:9.3} {:9.3} {:9.3} ] ± [ {:9.3} {:9.3} {:9.3} ] {}\n  Baseline:         |T| = {:.3} {}\n  Pixel error:      RMS {:.4} px (both cameras)\n",
+            st.per_view_rms_px.len(),
+            r[0],
+            r[1],
+            r[2],
+            ru[0],
+            ru[1],
+            ru[2],
+            t[0],
+            t[1],
+            t[2],
+            tu[0],
+            tu[1],
+            tu[2],
+            o.unit,
+            tn,
+            o.unit,
+            st.rms_px
+        );
+    }
+    if !o.failures.is_empty() {
+        s += &format!("\n{} image(s) left out:\n", o.failures.len());
+        for (_, why) in &o.failures {
+            s += &format!("  {why}\n");
+        }
+    }
+    s
+}
+
+fn reprojections(c: &CameraCalibration, v: &View, pose: &Pose) -> Vec<[f64; 2]> {
+    let r = rotation_from_vector(pose.rotation_vector);
+    v.object
+        .iter()
+        .filter_map(|o| project(&c.intrinsics, &r, &pose.translation, o))
+        .collect()
+}
+
+fn draw_all(o: &Outcome, dir: &Path) -> Result<usize> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut n = 0;
+    for (ci, (c, views)) in o.cameras.iter().zip(&o.views).enumerate() {
+        for (vi, v) in views.iter().enumerate() {
+            let Some(Some(img)) = o.images.get(ci).and_then(|x| x.get(vi)) else {
+                continue;
+            };
+            let Some(pose) = c.poses.get(vi) else {
+                continue;
+            };
+            let stem = img.file_stem().and_then(|s| s.to_str()).unwrap_or("view");
+            let out = dir.join(format!("{stem}_corners.png"));
+            draw::draw_view(img, &v.image, &reprojections(c, v, pose), o.cols, &out)
+                .map_err(|e| anyhow!(e))?;
+            n += 1;
+        }
+    }
+    Ok(n)
+}
+
+fn write_outputs(a: &CalibrateArgs, rig: &StereoRig) -> Result<()> {
+    if let Some(p) = &a.out {
+        rig_file::save_toml(p, rig)?;
+    }
+    if let Some(p) = &a.blob {
+        rig_file::save_blob(p, rig)?;
+    }
+    if let Some(p) = &a.export_opencv {
+        std::fs::write(p, opencv_yaml::to_yaml(&OpenCvStereo::from_rig(rig)))
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
+}
+
+/// Runs `gesticam calibrate`.
+pub fn run(a: &CalibrateArgs) -> Result<()> {
+    if !a.import_opencv.is_empty() {
+        let size = parse_size(
+            a.image_size
+                .as_deref()
+                .ok_or_else(|| anyhow!("--import-opencv needs --image-size WIDTHxHEIGHT"))?,
+        )?;
+        let paths: Vec<&Path> = a.import_opencv.iter().map(PathBuf::as_path).collect();
+        let cv = OpenCvStereo::load(&paths).map_err(|e| anyhow!(e))?;
+        let rig = cv
+            .to_rig(size.0 as u16, size.1 as u16, a.height_mm)
+            .map_err(|e| anyhow!("{}: {e}", a.import_opencv[0].display()))?;
+        write_outputs(a, &rig)?;
+        if a.json {
+            println!("{}", json!({"imported": a.import_opencv, "out": a.out}));
+        } else {
+            println!(
+                "imported {} cameras from {}",
+                2,
+                a.import_opencv[0].display()
+            );
+        }
+        return Ok(());
+    }
+    let opts = CalibOptions {
+        estimate_distortion: parse_distortion(&a.distortion)?,
+        estimate_skew: a.skew,
+        lm: LmParams {
+            max_iterations: a.max_iterations,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let sopts = StereoOptions {
+        fix_intrinsics: a.fix_intrinsics,
+        lm: opts.lm,
+    };
+    let outcome = if !a.left.is_empty() {
+        if a.points.is_some() {
+            bail!("give either --left images or --points CSV, not both");
+        }
+        run_images(a, &opts, &sopts)?
+    } else {
+        if !a.right.is_empty() {
+            bail!("--right needs --left");
+        }
+        run_points(a, &opts, &sopts)?
+    };
+    if !a.json {
+        for (_, why) in &outcome.failures {
+            eprintln!("warning: {why}");
+        }
+    }
+    let drawn = match &a.draw {
+        Some(d) => Some((draw_all(&outcome, d)?, d)),
+        None => None,
+    };
+    let wants_rig = a.out.is_some() || a.blob.is_some() || a.export_opencv.is_some();
+    if let Some(s) = &outcome.stereo {
+        let rig = rig_file::rig_from_stereo(s, outcome.unit_mm, a.height_mm)
+            .map_err(|e| anyhow!("the calibrated rig is invalid: {e}"))?;
+        write_outputs(a, &rig)?;
+    } else if wants_rig {
+        bail!(
+            "--out, --blob and --export-opencv write a stereo rig: give --right (or --points-right) too"
+        );
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report_json(&outcome))?);
+    } else {
+        print!("{}", report_text(&outcome));
+        if let Some((n, d)) = drawn {
+            println!("\n{n} pictures in {}", d.display());
+        }
+        if let Some(p) = &a.out {
+            println!("\nrig written to {}", p.display());
+        }
+    }
+    Ok(())
+}
