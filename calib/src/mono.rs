@@ -46,7 +46,9 @@ pub struct CalibOptions {
     /// Estimate the skew too (else held at zero). Default false.
     pub estimate_skew: bool,
     /// Zhang's system must have `σ_{n−1} / σ_1` above this (normalised coordinates), else the
-    /// views are too alike (e.g. all parallel) to determine the intrinsics. Default 1e-3.
+    /// views are too alike (e.g. all parallel) to determine the intrinsics. Default 0.03
+    /// (measured: 0.013 for all-parallel synthetic views with 0.1 px noise, 0.19 for the 13
+    /// views of Bouguet's stereo example, 0.2 for the synthetic test's tilts of up to 35°).
     pub min_view_diversity: f64,
     /// The optimiser's settings.
     pub lm: LmParams,
@@ -57,7 +59,7 @@ impl Default for CalibOptions {
         CalibOptions {
             estimate_distortion: [true; 5],
             estimate_skew: false,
-            min_view_diversity: 1e-3,
+            min_view_diversity: 0.03,
             lm: LmParams::default(),
         }
     }
@@ -324,7 +326,7 @@ pub fn zhang_intrinsics(
     if !(diversity > min_view_diversity) {
         return Err(CalibError::Degenerate(format!(
             "the board orientations are too alike to determine the intrinsics (Zhang's system \
-             σ{}/σ1 = {diversity:.1e} ≤ {min_view_diversity:.0e}); tilt the board differently \
+             σ{}/σ1 = {diversity:.3} ≤ {min_view_diversity}); tilt the board differently \
              between views",
             cols - 1
         )));
@@ -340,8 +342,13 @@ pub fn zhang_intrinsics(
     }
     let [b11, b12, b22, b13, b23, b33] = bb;
     let den = b11 * b22 - b12 * b12;
-    let degenerate =
-        || CalibError::Degenerate("Zhang's closed form has no positive-definite solution".into());
+    let degenerate = || {
+        CalibError::Degenerate(
+            "Zhang's closed form has no positive-definite solution (views too alike, e.g. all \
+             parallel, or too noisy)"
+                .into(),
+        )
+    };
     if !(den > 0.0 && b11 > 0.0) {
         return Err(degenerate());
     }
