@@ -5,7 +5,7 @@
 //! `None`); [`rotation_from_vector`] and [`vector_from_rotation`] are inverse to each other for
 //! rotation angles in `[0, π]` and finite inputs.
 
-use nalgebra::{Matrix3, Vector3};
+pub use nalgebra::{Matrix3, Vector3};
 
 /// Intrinsic parameters in estimation order: `fx, fy, cx, cy, skew, k1, k2, p1, p2, k3`.
 #[derive(Clone, Copy, Debug, PartialEq)]

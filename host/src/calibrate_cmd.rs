@@ -237,16 +237,42 @@ fn detect_all(
     })
 }
 
-/// Everything a run produced, for the report.
-struct Outcome {
-    cameras: Vec<CameraCalibration>,
-    views: Vec<Vec<View>>,
-    images: Vec<Vec<Option<PathBuf>>>,
-    stereo: Option<StereoCalibration>,
-    failures: Vec<(PathBuf, String)>,
+/// Everything a calibration run produced, for the reports.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// Left first; after stereo refinement for a pair.
+    pub cameras: Vec<CameraCalibration>,
+    /// The views each camera was calibrated on (for a pair: the common ones, in pair order).
+    pub views: Vec<Vec<View>>,
+    /// The image of each view, when calibrated from images.
+    pub images: Vec<Vec<Option<PathBuf>>>,
+    /// The stereo calibration of a pair.
+    pub stereo: Option<StereoCalibration>,
+    /// Images left out and why (the reason names the file).
+    pub failures: Vec<(PathBuf, String)>,
+    /// The rig written, for a pair.
+    pub rig: Option<StereoRig>,
     unit: &'static str,
     unit_mm: f64,
     cols: usize,
+}
+
+#[derive(clap::Parser)]
+struct Standalone {
+    #[command(flatten)]
+    args: CalibrateArgs,
+}
+
+impl CalibrateArgs {
+    /// Parses arguments as `gesticam calibrate` would (the first item is the program name).
+    pub fn try_parse_from<I, T>(args: I) -> Result<CalibrateArgs, clap::Error>
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<std::ffi::OsString> + Clone,
+    {
+        use clap::Parser;
+        Standalone::try_parse_from(args).map(|s| s.args)
+    }
 }
 
 fn select_poses(c: &CameraCalibration, idx: &[usize]) -> CameraCalibration {
@@ -259,6 +285,7 @@ fn select_poses(c: &CameraCalibration, idx: &[usize]) -> CameraCalibration {
 
 /// Calibrates mono or stereo from views; `pairs[i] = (left index, right index)`.
 fn calibrate_views(
+    labels: [String; 2],
     left: Vec<View>,
     right: Option<(Vec<View>, Vec<(usize, usize)>)>,
     size_l: (u32, u32),
@@ -386,7 +413,11 @@ fn run_images(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> 
             pairs.iter().map(|p| rpaths[p.1].clone()).collect(),
         )
     });
-    let (cameras, views, stereo) = calibrate_views(lv, right, size_l, size_r, opts, sopts)?;
+    let labels = [
+        format!("left camera ({})", a.left.join(" ")),
+        format!("right camera ({})", a.right.join(" ")),
+    ];
+    let (cameras, views, stereo) = calibrate_views(labels, lv, right, size_l, size_r, opts, sopts)?;
     let images = match pair_paths {
         Some((l, r)) => vec![
             l.into_iter().map(Some).collect(),
@@ -400,6 +431,7 @@ fn run_images(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> 
         images,
         stereo,
         failures,
+        rig: None,
         unit: "mm",
         unit_mm: 1.0,
         cols: pattern.cols,
@@ -441,7 +473,14 @@ fn run_points(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> 
             Some((r.into_iter().map(|(_, v)| v).collect::<Vec<_>>(), pairs))
         }
     };
-    let (cameras, views, stereo) = calibrate_views(lv, right, size, size, opts, sopts)?;
+    let labels = [
+        lpath.display().to_string(),
+        a.points_right
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default(),
+    ];
+    let (cameras, views, stereo) = calibrate_views(labels, lv, right, size, size, opts, sopts)?;
     let images = views.iter().map(|v| vec![None; v.len()]).collect();
     Ok(Outcome {
         cameras,
@@ -449,6 +488,7 @@ fn run_points(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> 
         images,
         stereo,
         failures: Vec::new(),
+        rig: None,
         unit: "unit",
         unit_mm: a.points_unit_mm,
         cols: 0,
@@ -462,7 +502,7 @@ fn intr_json(k: &IntrinsicParams) -> serde_json::Value {
 /// The `--json` object: `cameras` (left first: `fx fy cx cy skew distortion rms uncertainty
 /// per_view_rms`, plus `views`), `stereo` for a pair (`rotation_vector`, `translation` in the
 /// square's unit, `rms`, their 3σ and `per_view_rms`), and `failed` (`file`, `reason`).
-fn report_json(o: &Outcome) -> serde_json::Value {
+pub fn report_json(o: &Outcome) -> serde_json::Value {
     let cams: Vec<serde_json::Value> = o
         .cameras
         .iter()
@@ -500,7 +540,8 @@ fn fmt_pair(a: f64, b: f64) -> String {
     format!("[ {a:9.3} {b:9.3} ]")
 }
 
-fn report_text(o: &Outcome) -> String {
+/// The human-readable report (Bouguet-style).
+pub fn report_text(o: &Outcome) -> String {
     let mut s = String::new();
     let names = ["left", "right"];
     for (i, (c, v)) in o.cameras.iter().zip(&o.views).enumerate() {
@@ -629,8 +670,9 @@ fn write_outputs(a: &CalibrateArgs, rig: &StereoRig) -> Result<()> {
     Ok(())
 }
 
-/// Runs `gesticam calibrate`.
-pub fn run(a: &CalibrateArgs) -> Result<()> {
+/// Runs a calibration (or an import) and writes the requested files; returns the outcome for
+/// the reports (`None` for an import). Prints nothing but warnings for images left out.
+pub fn execute(a: &CalibrateArgs) -> Result<Option<Outcome>> {
     if !a.import_opencv.is_empty() {
         let size = parse_size(
             a.image_size
@@ -643,16 +685,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             .to_rig(size.0 as u16, size.1 as u16, a.height_mm)
             .map_err(|e| anyhow!("{}: {e}", a.import_opencv[0].display()))?;
         write_outputs(a, &rig)?;
-        if a.json {
-            println!("{}", json!({"imported": a.import_opencv, "out": a.out}));
-        } else {
-            println!(
-                "imported {} cameras from {}",
-                2,
-                a.import_opencv[0].display()
-            );
-        }
-        return Ok(());
+        return Ok(None);
     }
     let opts = CalibOptions {
         estimate_distortion: parse_distortion(&a.distortion)?,
@@ -667,7 +700,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         fix_intrinsics: a.fix_intrinsics,
         lm: opts.lm,
     };
-    let outcome = if !a.left.is_empty() {
+    let mut outcome = if !a.left.is_empty() {
         if a.points.is_some() {
             bail!("give either --left images or --points CSV, not both");
         }
@@ -683,26 +716,42 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             eprintln!("warning: {why}");
         }
     }
-    let drawn = match &a.draw {
-        Some(d) => Some((draw_all(&outcome, d)?, d)),
-        None => None,
-    };
     let wants_rig = a.out.is_some() || a.blob.is_some() || a.export_opencv.is_some();
     if let Some(s) = &outcome.stereo {
         let rig = rig_file::rig_from_stereo(s, outcome.unit_mm, a.height_mm)
             .map_err(|e| anyhow!("the calibrated rig is invalid: {e}"))?;
         write_outputs(a, &rig)?;
+        outcome.rig = Some(rig);
     } else if wants_rig {
         bail!(
             "--out, --blob and --export-opencv write a stereo rig: give --right (or --points-right) too"
         );
     }
+    if let Some(d) = &a.draw {
+        draw_all(&outcome, d)?;
+    }
+    Ok(Some(outcome))
+}
+
+/// Runs `gesticam calibrate`: [`execute`], then the report (or JSON) on stdout.
+pub fn run(a: &CalibrateArgs) -> Result<()> {
+    let Some(outcome) = execute(a)? else {
+        if a.json {
+            println!("{}", json!({"imported": a.import_opencv, "out": a.out}));
+        } else {
+            println!(
+                "imported the OpenCV calibration from {}",
+                a.import_opencv[0].display()
+            );
+        }
+        return Ok(());
+    };
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report_json(&outcome))?);
     } else {
         print!("{}", report_text(&outcome));
-        if let Some((n, d)) = drawn {
-            println!("\n{n} pictures in {}", d.display());
+        if let Some(d) = &a.draw {
+            println!("\npictures of every view in {}", d.display());
         }
         if let Some(p) = &a.out {
             println!("\nrig written to {}", p.display());
