@@ -298,12 +298,12 @@ fn calibrate_views(
     Option<StereoCalibration>,
 )> {
     let cl = mono::calibrate(&left, size_l.0, size_l.1, opts)
-        .map_err(|e| anyhow!("left camera: {e}"))?;
+        .map_err(|e| anyhow!("{}: {e}", labels[0]))?;
     let Some((right, pairs)) = right else {
         return Ok((vec![cl], vec![left], None));
     };
     let cr = mono::calibrate(&right, size_r.0, size_r.1, opts)
-        .map_err(|e| anyhow!("right camera: {e}"))?;
+        .map_err(|e| anyhow!("{}: {e}", labels[1]))?;
     let li: Vec<usize> = pairs.iter().map(|p| p.0).collect();
     let ri: Vec<usize> = pairs.iter().map(|p| p.1).collect();
     let lv: Vec<View> = li.iter().map(|&i| left[i].clone()).collect();
@@ -315,7 +315,7 @@ fn calibrate_views(
         &select_poses(&cr, &ri),
         sopts,
     )
-    .map_err(|e| anyhow!("stereo: {e}"))?;
+    .map_err(|e| anyhow!("stereo, {} and {}: {e}", labels[0], labels[1]))?;
     Ok((vec![s.left.clone(), s.right.clone()], vec![lv, rv], Some(s)))
 }
 
