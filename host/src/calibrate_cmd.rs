@@ -384,7 +384,8 @@ fn run_images(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> 
     let (lv, lidx, lpaths) = compact(&dl);
     if lv.len() < mono::MIN_VIEWS {
         bail!(
-            "left camera: the board was found in {} of {} images, calibration needs at least {}{}",
+            "left camera ({}): the board was found in {} of {} images, calibration needs at least {}{}",
+            a.left.join(" "),
             lv.len(),
             lp.len(),
             mono::MIN_VIEWS,
