@@ -242,15 +242,23 @@ pub fn gaussian_blur(img: &Gray, sigma: f32) -> Gray {
     k.iter_mut().for_each(|v| *v /= s);
     let (w, h) = (img.width, img.height);
     let mut tmp = vec![0.0f32; w * h];
+    let ru = r as usize;
     for y in 0..h {
         let row = &img.data[y * w..(y + 1) * w];
+        let out = &mut tmp[y * w..(y + 1) * w];
         for x in 0..w {
-            let mut acc = 0.0;
-            for (i, kv) in k.iter().enumerate() {
-                let xx = (x as isize + i as isize - r).clamp(0, w as isize - 1) as usize;
-                acc += kv * row[xx];
+            if x >= ru && x + ru < w {
+                // Interior: no clamping.
+                let win = &row[x - ru..=x + ru];
+                out[x] = win.iter().zip(&k).map(|(a, b)| a * b).sum();
+            } else {
+                let mut acc = 0.0;
+                for (i, kv) in k.iter().enumerate() {
+                    let xx = (x as isize + i as isize - r).clamp(0, w as isize - 1) as usize;
+                    acc += kv * row[xx];
+                }
+                out[x] = acc;
             }
-            tmp[y * w + x] = acc;
         }
     }
     let mut out = vec![0.0f32; w * h];
@@ -362,14 +370,20 @@ fn candidates(img: &Gray, p: &DetectParams) -> (Gray, Vec<Candidate>) {
     let mut resp = vec![0.0f32; w * h];
     let mut max_r = 0.0f32;
     for y in 1..h - 1 {
+        let (up, mid, down) = (
+            &b.data[(y - 1) * w..y * w],
+            &b.data[y * w..(y + 1) * w],
+            &b.data[(y + 1) * w..(y + 2) * w],
+        );
+        let out = &mut resp[y * w..(y + 1) * w];
         for x in 1..w - 1 {
-            let (ixx, iyy, ixy) = hessian(&b, x, y);
-            let s = ixy * ixy - ixx * iyy;
-            if s > 0.0 {
-                resp[y * w + x] = s;
-                max_r = max_r.max(s);
-            }
+            let c = mid[x];
+            let ixx = mid[x + 1] - 2.0 * c + mid[x - 1];
+            let iyy = down[x] - 2.0 * c + up[x];
+            let ixy = 0.25 * (down[x + 1] - down[x - 1] - up[x + 1] + up[x - 1]);
+            out[x] = (ixy * ixy - ixx * iyy).max(0.0);
         }
+        max_r = out.iter().fold(max_r, |m, &v| m.max(v));
     }
     let mut out = Vec::new();
     if !(max_r > 0.0) {
@@ -382,6 +396,19 @@ fn candidates(img: &Gray, p: &DetectParams) -> (Gray, Vec<Candidate>) {
         for x in margin..w.saturating_sub(margin) {
             let s = resp[y * w + x];
             if s <= thr {
+                continue;
+            }
+            // Cheap 3x3 test first; most above-threshold pixels fail it.
+            let i = y * w + x;
+            if resp[i - 1] > s
+                || resp[i + 1] > s
+                || resp[i - w] > s
+                || resp[i + w] > s
+                || resp[i - w - 1] > s
+                || resp[i - w + 1] > s
+                || resp[i + w - 1] > s
+                || resp[i + w + 1] > s
+            {
                 continue;
             }
             let mut is_max = true;

@@ -53,7 +53,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<(u64, View)>, String> {
             v[k] = x;
         }
         let e = views.entry(view).or_insert_with(|| View {
-            name: format!("{p} view {view}"),
+            name: format!("view {view}"),
             object: Vec::new(),
             image: Vec::new(),
         });

@@ -14,7 +14,7 @@
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
-use gesticam_calib::chessboard::{DetectParams, Pattern, detect_file};
+use gesticam_calib::chessboard::{DetectParams, Pattern};
 use gesticam_calib::lm::LmParams;
 use gesticam_calib::model::{IntrinsicParams, Pose, project, rotation_from_vector};
 use gesticam_calib::mono::{self, CalibOptions, CameraCalibration, View};
@@ -179,6 +179,7 @@ pub fn expand(args: &[String], flag: &str) -> Result<Vec<PathBuf>> {
 /// Detected views of one camera: the views found and, per input image, the failure if any.
 struct Detected {
     views: Vec<Option<(View, PathBuf)>>,
+    detect_s: Vec<f64>,
     failures: Vec<(PathBuf, String)>,
     size: Option<(u32, u32)>,
 }
@@ -193,9 +194,16 @@ fn detect_all(
     let mut views = Vec::new();
     let mut failures = Vec::new();
     let mut size: Option<(u32, u32)> = None;
+    let mut detect_s = Vec::with_capacity(paths.len());
     for path in paths {
         bar.set_message(path.display().to_string());
-        match detect_file(path, pattern, p) {
+        let g = gesticam_calib::chessboard::load_gray(path).map_err(|e| anyhow!(e))?;
+        let t0 = std::time::Instant::now();
+        let found = gesticam_calib::chessboard::detect(&g, pattern, p)
+            .map(|c| (c, (g.width, g.height)))
+            .map_err(|e| format!("{}: {e}", path.display()));
+        detect_s.push(t0.elapsed().as_secs_f64());
+        match found {
             Ok((corners, (w, h))) => {
                 let s = (w as u32, h as u32);
                 if let Some(prev) = size {
@@ -221,9 +229,6 @@ fn detect_all(
                 )));
             }
             Err(e) => {
-                if e.contains("cannot read image") {
-                    bail!("{e}");
-                }
                 failures.push((path.clone(), e));
                 views.push(None);
             }
@@ -232,6 +237,7 @@ fn detect_all(
     }
     Ok(Detected {
         views,
+        detect_s,
         failures,
         size,
     })
@@ -252,6 +258,8 @@ pub struct Outcome {
     pub failures: Vec<(PathBuf, String)>,
     /// The rig written, for a pair.
     pub rig: Option<StereoRig>,
+    /// Corner detection time per image (decoded image in, refined corners out), seconds.
+    pub detect_s: Vec<f64>,
     unit: &'static str,
     unit_mm: f64,
     cols: usize,
@@ -353,6 +361,10 @@ fn run_images(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> 
         Some(detect_all(&rp, pattern, a.square_mm, &dp, &bar)?)
     };
     bar.finish_and_clear();
+    let mut detect_s = dl.detect_s.clone();
+    if let Some(d) = &dr {
+        detect_s.extend(&d.detect_s);
+    }
     let mut failures = dl.failures.clone();
     if let Some(d) = &dr {
         failures.extend(d.failures.clone());
@@ -433,6 +445,7 @@ fn run_images(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> 
         stereo,
         failures,
         rig: None,
+        detect_s,
         unit: "mm",
         unit_mm: 1.0,
         cols: pattern.cols,
@@ -490,6 +503,7 @@ fn run_points(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> 
         stereo,
         failures: Vec::new(),
         rig: None,
+        detect_s: Vec::new(),
         unit: "unit",
         unit_mm: a.points_unit_mm,
         cols: 0,
@@ -617,6 +631,16 @@ pub fn report_text(o: &Outcome) -> String {
             tn,
             o.unit,
             st.rms_px
+        );
+    }
+    if !o.detect_s.is_empty() {
+        let mut ms: Vec<f64> = o.detect_s.iter().map(|s| 1e3 * s).collect();
+        ms.sort_by(f64::total_cmp);
+        let mean = ms.iter().sum::<f64>() / ms.len() as f64;
+        s += &format!(
+            "\nCorner detection: {} images, mean {mean:.2} ms, median {:.2} ms per image (1 thread)\n",
+            ms.len(),
+            ms[ms.len() / 2]
         );
     }
     if !o.failures.is_empty() {
