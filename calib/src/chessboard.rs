@@ -1001,12 +1001,15 @@ pub fn load_gray(path: &std::path::Path) -> Result<Gray, String> {
         .ok_or_else(|| format!("{}: image buffer has the wrong size", path.display()))
 }
 
+/// Corners in pattern order and the image size `(width, height)`.
+pub type Detection = (Vec<[f32; 2]>, (usize, usize));
+
 /// Reads an image and detects the pattern; the error names the file and the reason.
 pub fn detect_file(
     path: &std::path::Path,
     pattern: Pattern,
     p: &DetectParams,
-) -> Result<(Vec<[f32; 2]>, (usize, usize)), String> {
+) -> Result<Detection, String> {
     let g = load_gray(path)?;
     detect(&g, pattern, p)
         .map(|c| (c, (g.width, g.height)))

@@ -5,6 +5,8 @@
 //!
 //! - [`rig_file`]: the human-readable rig file (TOML), and the postcard blob the board loads.
 #![deny(clippy::unwrap_used, clippy::expect_used)]
+// `!(x > 0.0)` is deliberate: it is also true for NaN, so every such guard rejects NaN too.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod chessboard;
 pub mod draw;

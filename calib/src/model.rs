@@ -140,7 +140,7 @@ mod tests {
             [0.0, 0.0, 0.0],
             [1e-10, -2e-10, 0.0],
             [0.3, -0.2, 1.1],
-            [0.0, 0.0, 3.14159],
+            [0.0, 0.0, std::f64::consts::PI - 1e-5],
             [2.0, -2.0, 1.0],
         ] {
             let back = vector_from_rotation(&rotation_from_vector(r));

@@ -360,7 +360,7 @@ mod tests {
         let fs = parse(SAMPLE, Path::new("s.yml")).unwrap();
         assert_eq!(fs.scalars["nframes"], "13");
         let s = OpenCvStereo::from_files(&[(fs, Path::new("s.yml"))]).unwrap();
-        assert_eq!(s.m1[0][0], 5.3606537522950304e+02);
+        assert_eq!(s.m1[0][0], 536.065_375_229_503);
         assert_eq!(s.t, [-100.14, 1.16, -0.01]);
         let text = to_yaml(&s);
         let back = OpenCvStereo::from_files(&[(

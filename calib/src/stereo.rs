@@ -18,21 +18,12 @@ use crate::mono::{
 };
 
 /// Stereo options. [`Default`]: intrinsics refined jointly (as the OpenCV reference).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StereoOptions {
     /// Keep both cameras' intrinsics at their mono values. Default false.
     pub fix_intrinsics: bool,
     /// The optimiser's settings.
     pub lm: LmParams,
-}
-
-impl Default for StereoOptions {
-    fn default() -> Self {
-        StereoOptions {
-            fix_intrinsics: false,
-            lm: LmParams::default(),
-        }
-    }
 }
 
 /// A stereo calibration.
@@ -160,7 +151,7 @@ pub fn calibrate(
             );
         }
     };
-    let res = lm::minimise(&f, &p, &fixed, &opts.lm);
+    let res = lm::minimise(f, &p, &fixed, &opts.lm);
     let q = &res.params;
     let (Some(kl), Some(kr)) = (
         IntrinsicParams::from_slice(q),
@@ -168,8 +159,11 @@ pub fn calibrate(
     ) else {
         return Err(CalibError::Diverged("parameter vector too short".into()));
     };
-    if !(kl.fx > 0.0 && kl.fy > 0.0 && kr.fx > 0.0 && kr.fy > 0.0)
-        || !q.iter().all(|v| v.is_finite())
+    if !(kl.fx > 0.0
+        && kl.fy > 0.0
+        && kr.fx > 0.0
+        && kr.fy > 0.0
+        && q.iter().all(|v| v.is_finite()))
     {
         return Err(CalibError::Diverged(
             "non-physical stereo parameters".into(),

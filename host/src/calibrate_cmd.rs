@@ -206,17 +206,17 @@ fn detect_all(
         match found {
             Ok((corners, (w, h))) => {
                 let s = (w as u32, h as u32);
-                if let Some(prev) = size {
-                    if prev != s {
-                        bail!(
-                            "{}: image is {}x{}, the others {}x{}",
-                            path.display(),
-                            s.0,
-                            s.1,
-                            prev.0,
-                            prev.1
-                        );
-                    }
+                if let Some(prev) = size
+                    && prev != s
+                {
+                    bail!(
+                        "{}: image is {}x{}, the others {}x{}",
+                        path.display(),
+                        s.0,
+                        s.1,
+                        prev.0,
+                        prev.1
+                    );
                 }
                 size = Some(s);
                 views.push(Some((
@@ -291,20 +291,25 @@ fn select_poses(c: &CameraCalibration, idx: &[usize]) -> CameraCalibration {
     }
 }
 
+/// The right camera's views and the pairs `(left index, right index)`.
+type RightViews = (Vec<View>, Vec<(usize, usize)>);
+/// Cameras, their views, and the stereo calibration of a pair.
+type Calibrated = (
+    Vec<CameraCalibration>,
+    Vec<Vec<View>>,
+    Option<StereoCalibration>,
+);
+
 /// Calibrates mono or stereo from views; `pairs[i] = (left index, right index)`.
 fn calibrate_views(
     labels: [String; 2],
     left: Vec<View>,
-    right: Option<(Vec<View>, Vec<(usize, usize)>)>,
+    right: Option<RightViews>,
     size_l: (u32, u32),
     size_r: (u32, u32),
     opts: &CalibOptions,
     sopts: &StereoOptions,
-) -> Result<(
-    Vec<CameraCalibration>,
-    Vec<Vec<View>>,
-    Option<StereoCalibration>,
-)> {
+) -> Result<Calibrated> {
     let cl = mono::calibrate(&left, size_l.0, size_l.1, opts)
         .map_err(|e| anyhow!("{}: {e}", labels[0]))?;
     let Some((right, pairs)) = right else {

@@ -22,7 +22,7 @@ enum Command {
         action: VectorsAction,
     },
     /// Stereo (or mono) calibration from chessboard images, correspondences or OpenCV YAML.
-    Calibrate(gesticam_host::calibrate_cmd::CalibrateArgs),
+    Calibrate(Box<gesticam_host::calibrate_cmd::CalibrateArgs>),
 }
 
 #[derive(Subcommand)]
