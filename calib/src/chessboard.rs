@@ -138,7 +138,7 @@ pub enum DetectError {
     /// A complete grid of another size was found (a board of another pattern, or the wrong
     /// `--pattern`).
     WrongSize {
-        /// The grid found (at least this size).
+        /// The largest complete grid found, in the pattern's orientation.
         found: Pattern,
         /// The pattern asked for.
         expected: Pattern,

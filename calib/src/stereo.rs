@@ -72,9 +72,12 @@ pub fn calibrate(
 ) -> Result<StereoCalibration, CalibError> {
     let n = left_views.len();
     if right_views.len() != n {
-        return Err(CalibError::TooFewViews {
-            found: n.min(right_views.len()),
-            needed: n.max(right_views.len()),
+        return Err(CalibError::BadView {
+            view: "stereo".into(),
+            what: format!(
+                "{n} left views but {} right views: views must come in pairs",
+                right_views.len()
+            ),
         });
     }
     if n < MIN_VIEWS {
