@@ -18,7 +18,13 @@
 //!    is the one whose square towards the board's inside is dark. The same physical corner is thus
 //!    corner 0 in every view of either camera. (For a 180°-symmetric board corner 0 is the one
 //!    nearest the image's top-left.)
-//! 5. Sub-pixel refinement by [`crate::subpix::refine`] (cornerSubPix's gradient orthogonality).
+//! 5. Sub-pixel refinement by [`crate::subpix::refine`] (cornerSubPix's gradient orthogonality)
+//!    on the full-resolution image.
+//!
+//! Steps 1–4 run at full resolution first; when they find no board (or part of one) they run
+//! again on the image averaged over 2x2 blocks, then 4x4, … up to
+//! [`DetectParams::max_downscale`], so large or soft images, whose corners are wider than the
+//! fixed kernels, are found too. The error reported is the full-resolution one.
 //!
 //! Guarantees: [`detect`] never panics on any image (all sampling is bounds-checked or clamped),
 //! returns either all `cols × rows` corners or a [`DetectError`] saying why, and is deterministic.
@@ -96,6 +102,10 @@ pub struct DetectParams {
     /// A candidate joins the grid only if its Hessian edge directions are within this angle of
     /// the grid's axes there, degrees. Default 30.
     pub max_edge_angle_deg: f32,
+    /// When the board is not found at full resolution, try again on images averaged over 2x2,
+    /// 4x4, … blocks up to this factor (large or soft images), then refine at full resolution.
+    /// Default 8.
+    pub max_downscale: usize,
     /// Sub-pixel refinement (cornerSubPix). Default: 11x11 window, 30 iterations, 0.01 px.
     pub subpix: SubPixParams,
 }
@@ -110,6 +120,7 @@ impl Default for DetectParams {
             min_contrast: 20.0,
             match_radius_rel: 0.35,
             max_edge_angle_deg: 30.0,
+            max_downscale: 8,
             subpix: SubPixParams::default(),
         }
     }
@@ -905,6 +916,80 @@ pub fn detect(
     pattern: Pattern,
     p: &DetectParams,
 ) -> Result<Vec<[f32; 2]>, DetectError> {
+    if img.data.len() != img.width.saturating_mul(img.height) {
+        return Err(DetectError::TooSmall {
+            width: img.width,
+            height: img.height,
+        });
+    }
+    let mut first_error = None;
+    let mut scale = 1usize;
+    while scale <= p.max_downscale.max(1) {
+        let found = if scale == 1 {
+            detect_unrefined(img, pattern, p)
+        } else {
+            let small = downscale(img, scale);
+            detect_unrefined(&small, pattern, p).map(|pts| {
+                let s = scale as f32;
+                // Centre of the block of pixels a coarse pixel averaged.
+                pts.into_iter()
+                    .map(|q| [q[0] * s + 0.5 * (s - 1.0), q[1] * s + 0.5 * (s - 1.0)])
+                    .collect()
+            })
+        };
+        match found {
+            Ok(pts) => {
+                return Ok(pts
+                    .into_iter()
+                    .map(|q| subpix::refine(img, q, &p.subpix))
+                    .collect());
+            }
+            // A complete grid larger than the pattern is a board of another size at any scale;
+            // a smaller one may be a fragment that another scale completes.
+            Err(DetectError::WrongSize { found, expected })
+                if found.cols > expected.cols || found.rows > expected.rows =>
+            {
+                return Err(DetectError::WrongSize { found, expected });
+            }
+            Err(DetectError::TooSmall { .. }) if first_error.is_some() => break,
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+        scale *= 2;
+    }
+    Err(first_error.unwrap_or(DetectError::NoCorners))
+}
+
+/// `img` averaged over `s × s` blocks (the last partial blocks dropped).
+pub fn downscale(img: &Gray, s: usize) -> Gray {
+    let s = s.max(1);
+    let (w, h) = (img.width / s, img.height / s);
+    let mut data = vec![0.0f32; w * h];
+    let norm = 1.0 / (s * s) as f32;
+    for y in 0..h {
+        for x in 0..w {
+            let mut acc = 0.0;
+            for yy in y * s..(y + 1) * s {
+                let row = &img.data[yy * img.width + x * s..yy * img.width + (x + 1) * s];
+                acc += row.iter().sum::<f32>();
+            }
+            data[y * w + x] = acc * norm;
+        }
+    }
+    Gray {
+        width: w,
+        height: h,
+        data,
+    }
+}
+
+/// One detection pass at the image's own scale, without sub-pixel refinement.
+fn detect_unrefined(
+    img: &Gray,
+    pattern: Pattern,
+    p: &DetectParams,
+) -> Result<Vec<[f32; 2]>, DetectError> {
     let min_side = 2 * (p.ring_radius_px.ceil() as usize + p.nms_radius_px + 2);
     if img.width < min_side || img.height < min_side || img.data.len() != img.width * img.height {
         return Err(DetectError::TooSmall {
@@ -955,10 +1040,7 @@ pub fn detect(
                 });
             }
             if let Some(pts) = order(&win, &cand, &blurred, pattern) {
-                return Ok(pts
-                    .into_iter()
-                    .map(|q| subpix::refine(img, q, &p.subpix))
-                    .collect());
+                return Ok(pts);
             }
         }
         let Some((w, h)) = complete_extent(&l) else {

@@ -6,27 +6,37 @@ use gesticam_calib::model::{IntrinsicParams, Matrix3, Vector3, project, rotation
 
 const SQUARE_MM: f64 = 30.0;
 
-fn camera() -> IntrinsicParams {
+/// A 640x480 camera magnified `zoom` times (image `640·zoom × 480·zoom`).
+fn camera_zoomed(zoom: f64) -> IntrinsicParams {
     IntrinsicParams {
-        fx: 520.0,
-        fy: 520.0,
-        cx: 320.0,
-        cy: 240.0,
+        fx: 520.0 * zoom,
+        fy: 520.0 * zoom,
+        cx: 320.0 * zoom,
+        cy: 240.0 * zoom,
         skew: 0.0,
         distortion: [0.0; 5],
     }
+}
+
+fn camera() -> IntrinsicParams {
+    camera_zoomed(1.0)
 }
 
 /// Renders a board of (cols+1) x (rows+1) squares, a one-square white margin, on grey, seen with
 /// rotation vector `rv` and translation `t` (mm), 8x8 supersampled, blurred σ = 0.8 px.
 /// Square (a, b) is dark when a + b is even.
 fn render(pat: Pattern, rv: [f64; 3], t: [f64; 3]) -> Gray {
-    let k = camera();
+    render_zoomed(pat, rv, t, 1, 0.8)
+}
+
+/// [`render`] through [`camera_zoomed`], blurred `sigma` px.
+fn render_zoomed(pat: Pattern, rv: [f64; 3], t: [f64; 3], zoom: usize, sigma: f32) -> Gray {
+    let k = camera_zoomed(zoom as f64);
     let r = rotation_from_vector(rv);
     let km = Matrix3::new(k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0);
     let h = km * Matrix3::from_columns(&[r.column(0).into(), r.column(1).into(), Vector3::from(t)]);
     let hinv = h.try_inverse().unwrap();
-    let (w, hgt) = (640usize, 480usize);
+    let (w, hgt) = (640 * zoom, 480 * zoom);
     let (sq_c, sq_r) = ((pat.cols + 1) as f64, (pat.rows + 1) as f64);
     let mut data = vec![0.0f32; w * hgt];
     for y in 0..hgt {
@@ -117,6 +127,33 @@ fn rendered_boards_are_found_accurately_and_ordered_by_the_physical_board() {
         // Corner order is the physical one (a misordering shows as errors of a square, ~20 px).
         assert!(worst < 0.15, "{rv:?}: worst corner error {worst} px");
     }
+}
+
+#[test]
+fn large_soft_noisy_images_are_found_accurately() {
+    let pat = Pattern { cols: 9, rows: 6 };
+    let (rv, t) = pose(pat, [0.3, -0.2, 0.8], 620.0);
+    // Three times the resolution and a soft lens (σ = 4 px) and noise at full scale.
+    let mut img = render_zoomed(pat, rv, t, 3, 4.0);
+    // Sensor noise, uniform ±8 grey levels (seeded LCG).
+    let mut state = 99u32;
+    for v in &mut img.data {
+        state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+        *v += ((state >> 8) as f32 / 16_777_216.0 - 0.5) * 16.0;
+    }
+    let found = detect(&img, pat, &DetectParams::default()).unwrap();
+    let r = rotation_from_vector(rv);
+    let k = camera_zoomed(3.0);
+    let worst = found
+        .iter()
+        .zip(pat.object_points(SQUARE_MM))
+        .map(|(f, o)| {
+            let w = project(&k, &r, &t, &o).unwrap();
+            ((f[0] as f64 - w[0]).powi(2) + (f[1] as f64 - w[1]).powi(2)).sqrt()
+        })
+        .fold(0.0, f64::max);
+    println!("1920x1440, blur 4 px, noise ±8: worst corner error {worst:.3} px");
+    assert!(worst < 0.3, "{worst}");
 }
 
 #[test]
