@@ -19,7 +19,9 @@
 //!    corner 0 in every view of either camera. (For a 180°-symmetric board corner 0 is the one
 //!    nearest the image's top-left.)
 //! 5. Sub-pixel refinement by [`crate::subpix::refine`] (cornerSubPix's gradient orthogonality)
-//!    on the full-resolution image.
+//!    on the full-resolution image. For a board found on a downscaled image (scale `s > 1`) the
+//!    window is `s` times larger, and a refined corner that moved further than its coarse
+//!    position can be off (`1 + s` px) keeps the coarse position.
 //!
 //! Steps 1–4 run at full resolution first; when they find no board (or part of one) they run
 //! again on the image averaged over 2x2 blocks, then 4x4, … up to
@@ -939,9 +941,25 @@ pub fn detect(
         };
         match found {
             Ok(pts) => {
+                // Corners found at scale s > 1 are about s times wider: so is the window, and a
+                // refined point that moved further than the coarse point can be off is not
+                // trusted. At full scale this is exactly cornerSubPix.
+                let sp = SubPixParams {
+                    half_window: p.subpix.half_window * scale,
+                    ..p.subpix
+                };
+                let max_move = 1.0 + scale as f32;
                 return Ok(pts
                     .into_iter()
-                    .map(|q| subpix::refine(img, q, &p.subpix))
+                    .map(|q| {
+                        let r = subpix::refine(img, q, &sp);
+                        let moved = ((r[0] - q[0]).powi(2) + (r[1] - q[1]).powi(2)).sqrt();
+                        if scale == 1 || moved <= max_move {
+                            r
+                        } else {
+                            q
+                        }
+                    })
                     .collect());
             }
             // A complete grid larger than the pattern is a board of another size at any scale;
