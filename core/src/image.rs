@@ -266,6 +266,23 @@ impl<'a, T: Copy> PlaneMut<'a, T> {
         let w = self.width as usize;
         self.data.get_mut(s..s + w)
     }
+    /// Row `y − 1` (read-only, `None` for the first row) and row `y` (writable): what a raster
+    /// scan needs.
+    pub fn rows_prev_and_mut(&mut self, y: u16) -> Option<(Option<&[T]>, &mut [T])> {
+        if y >= self.height {
+            return None;
+        }
+        let w = self.width as usize;
+        let s = y as usize * self.stride;
+        let (before, cur) = self.data.split_at_mut(s);
+        let cur = cur.get_mut(..w)?;
+        let prev = if y == 0 {
+            None
+        } else {
+            before.get(s - self.stride..s - self.stride + w)
+        };
+        Some((prev, cur))
+    }
     /// Sets every pixel to `value`.
     pub fn fill(&mut self, value: T) {
         for y in 0..self.height {

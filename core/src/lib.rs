@@ -36,9 +36,13 @@
 #[cfg(test)]
 extern crate std;
 
+pub mod background;
+pub mod blobs;
 pub mod camera;
+pub mod hypotheses;
 pub mod image;
 pub mod kinematics;
 pub mod math;
 pub mod particles;
+pub mod skin;
 pub mod vectors;

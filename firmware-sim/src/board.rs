@@ -5,6 +5,7 @@ use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m::peripheral::{SCB, SYST, syst::SystClkSource};
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::hprintln;
+use gesticam_core::vectors::{WORK_U8, WORK_U16, WORK_U32, Work};
 use gesticam_firmware_sim::{ClockUnit, EXIT_FAULT, EXIT_PANIC, run};
 
 /// Where the runner places the vector file (`-device loader,file=…,addr=0x20200000`).
@@ -72,11 +73,26 @@ fn main() -> ! {
     // SAFETY: the runner loads the vector file into this RAM window, which memory.x keeps out
     // of the program's RAM; nothing writes it.
     let bytes = unsafe { core::slice::from_raw_parts(VECTORS_ADDR as *const u8, VECTORS_MAX) };
-    let Some(scratch) = cortex_m::singleton!(: [u8; SCRATCH] = [0; SCRATCH]) else {
+    let (Some(scratch), Some(w8), Some(w16), Some(w32)) = (
+        cortex_m::singleton!(: [u8; SCRATCH] = [0; SCRATCH]),
+        cortex_m::singleton!(: [u8; WORK_U8] = [0; WORK_U8]),
+        cortex_m::singleton!(: [u16; WORK_U16] = [0; WORK_U16]),
+        cortex_m::singleton!(: [u32; WORK_U32] = [0; WORK_U32]),
+    ) else {
         exit(EXIT_PANIC)
     };
-    let code = run(bytes, scratch, ticks, ClockUnit::QemuTicks, |a| {
-        hprintln!("{}", a)
-    });
+    let mut work = Work {
+        u8s: w8,
+        u16s: w16,
+        u32s: w32,
+    };
+    let code = run(
+        bytes,
+        scratch,
+        &mut work,
+        ticks,
+        ClockUnit::QemuTicks,
+        |a| hprintln!("{}", a),
+    );
     exit(code)
 }

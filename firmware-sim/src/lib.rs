@@ -4,7 +4,7 @@
 #![no_std]
 
 use core::fmt;
-use gesticam_core::vectors::{Group, VectorFile, check_all};
+use gesticam_core::vectors::{Group, VectorFile, Work, check_all};
 
 /// Every vector identical.
 pub const EXIT_IDENTICAL: u32 = 0;
@@ -31,6 +31,7 @@ pub enum ClockUnit {
 pub fn run(
     bytes: &[u8],
     scratch: &mut [u8],
+    work: &mut Work<'_>,
     clock: impl FnMut() -> u64,
     unit: ClockUnit,
     mut out: impl FnMut(fmt::Arguments<'_>),
@@ -42,26 +43,27 @@ pub fn run(
             return EXIT_BAD_FILE;
         }
     };
-    let (n, same) = check_all(&file, scratch, clock, |r| {
-        let name = Group::from_id(r.group).map_or("unknown", |g| g.name());
+    let (n, same) = check_all(&file, scratch, work, clock, |r| {
+        let g = Group::from_id(r.group);
+        let name = g.map_or("unknown", |g| g.name());
+        let per = g.map_or("unit", |g| g.unit());
         let verdict = if r.identical == r.vectors {
             "identical"
         } else {
             "MISMATCH"
         };
-        match unit {
-            ClockUnit::QemuTicks => out(format_args!(
-                "{name:<20} {verdict:<9} vectors {:>4} identical {:>4} errors {} instructions {}",
-                r.vectors,
-                r.identical,
-                r.errors,
-                r.clock * 40
-            )),
-            ClockUnit::Nanos => out(format_args!(
-                "{name:<20} {verdict:<9} vectors {:>4} identical {:>4} errors {} host_ns {}",
-                r.vectors, r.identical, r.errors, r.clock
-            )),
-        }
+        let (label, total) = match unit {
+            ClockUnit::QemuTicks => ("instructions", r.clock * 40),
+            ClockUnit::Nanos => ("host_ns", r.clock),
+        };
+        out(format_args!(
+            "{name:<18} {verdict:<9} vectors {:>3} identical {:>3} errors {} {label} {total} ({} per {per}, {} {per}s)",
+            r.vectors,
+            r.identical,
+            r.errors,
+            total / u64::from(r.units.max(1)),
+            r.units
+        ));
     });
     if n == same && n > 0 {
         out(format_args!("all {n} vectors identical"));

@@ -25,10 +25,19 @@ fn main() {
         }
     };
     let mut scratch = vec![0u8; 1 << 20];
+    let mut a = vec![0u8; gesticam_core::vectors::WORK_U8];
+    let mut b = vec![0u16; gesticam_core::vectors::WORK_U16];
+    let mut c = vec![0u32; gesticam_core::vectors::WORK_U32];
+    let mut work = gesticam_core::vectors::Work {
+        u8s: &mut a,
+        u16s: &mut b,
+        u32s: &mut c,
+    };
     let t0 = std::time::Instant::now();
     let code = run(
         &bytes,
         &mut scratch,
+        &mut work,
         || t0.elapsed().as_nanos() as u64,
         ClockUnit::Nanos,
         |a| println!("{a}"),

@@ -11,7 +11,12 @@
 //! - [`vectors`]: the generator of the shared test vectors (`gesticam vectors generate`).
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
+pub mod background_cmd;
+pub mod color;
 pub mod data;
+pub mod frames;
 pub mod msrc12;
+pub mod scene;
+pub mod skin_cmd;
 pub mod torso;
 pub mod vectors;

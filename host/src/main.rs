@@ -3,6 +3,8 @@
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use gesticam_core::vectors::{Group, VectorFile, check_all};
+use gesticam_host::background_cmd::{self, ModelKind};
+use gesticam_host::skin_cmd;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -16,10 +18,118 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The skin-colour model.
+    Skin {
+        #[command(subcommand)]
+        action: SkinAction,
+    },
+    /// The background stage (adaptive Gaussian mixture).
+    Background {
+        #[command(subcommand)]
+        action: BackgroundAction,
+    },
     /// The shared test vectors.
     Vectors {
         #[command(subcommand)]
         action: VectorsAction,
+    },
+}
+
+#[derive(Subcommand)]
+enum BackgroundAction {
+    /// Writes one PNG mask per input frame (0 background, 255 foreground, 127 shadow).
+    Run {
+        /// A folder of images (sorted by name) or a .y4m file.
+        #[arg(long)]
+        input: PathBuf,
+        /// Folder for the masks, named after the input frames.
+        #[arg(long)]
+        output: PathBuf,
+        /// TOML file setting any background parameter (defaults: OpenCV MOG2's).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Model configuration.
+        #[arg(long, value_enum, default_value = "host")]
+        model: ModelKind,
+        /// Mark shadows (127), overriding the config.
+        #[arg(long)]
+        shadows: bool,
+        /// Also write foreground-probability images here.
+        #[arg(long)]
+        probability: Option<PathBuf>,
+    },
+    /// Scores masks against CDnet ground truth: precision, recall, F-measure, speed.
+    Eval {
+        /// Folder of input frames.
+        #[arg(long)]
+        input: PathBuf,
+        /// Folder of ground-truth PNGs (same order).
+        #[arg(long)]
+        groundtruth: PathBuf,
+        /// Frames scored, FIRST:LAST, 1-based inclusive (the model learns from frame 1).
+        #[arg(long, default_value = "470:1000")]
+        range: String,
+        /// TOML parameter file.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Model configuration.
+        #[arg(long, value_enum, default_value = "host")]
+        model: ModelKind,
+        /// Mark shadows (scored as background).
+        #[arg(long)]
+        shadows: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum SkinAction {
+    /// Trains P(skin | U, V) from a UCI-format table or from marked images.
+    Train {
+        /// A UCI "Skin Segmentation" table (B G R label).
+        #[arg(long, conflicts_with_all = ["images", "masks"])]
+        table: Option<PathBuf>,
+        /// A folder of images...
+        #[arg(long, requires = "masks")]
+        images: Option<PathBuf>,
+        /// ...and their masks (same stem, PNG: 255 skin, 0 non-skin, 128 unmarked).
+        #[arg(long, requires = "images")]
+        masks: Option<PathBuf>,
+        /// The model blob to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Scores a model on a table: accuracy, precision, recall, F1.
+    Eval {
+        /// The model blob.
+        #[arg(long)]
+        model: PathBuf,
+        /// A UCI-format table.
+        #[arg(long)]
+        table: PathBuf,
+        /// P(skin) at or above which a colour is skin.
+        #[arg(long, default_value_t = 0.5)]
+        threshold: f32,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Block cross-validation on a table (skin and non-skin rows each cut into consecutive blocks).
+    Cv {
+        /// A UCI-format table.
+        #[arg(long)]
+        table: PathBuf,
+        /// Folds.
+        #[arg(long, default_value_t = 5)]
+        folds: usize,
+        /// P(skin) at or above which a colour is skin.
+        #[arg(long, default_value_t = 0.5)]
+        threshold: f32,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -42,6 +152,120 @@ enum VectorsAction {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Skin { action } => match action {
+            SkinAction::Train {
+                table,
+                images,
+                masks,
+                out,
+            } => {
+                let samples = match (table, images, masks) {
+                    (Some(t), _, _) => skin_cmd::load_table(&t)?,
+                    (None, Some(i), Some(m)) => skin_cmd::load_marked(&i, &m)?,
+                    _ => bail!("give --table, or --images with --masks"),
+                };
+                let model = skin_cmd::train(&samples);
+                skin_cmd::save_model(&out, &model)?;
+                let skin = samples.iter().filter(|s| s.skin).count();
+                println!(
+                    "trained on {} samples ({skin} skin); wrote {}",
+                    samples.len(),
+                    out.display()
+                );
+            }
+            SkinAction::Eval {
+                model,
+                table,
+                threshold,
+                json,
+            } => {
+                let m = skin_cmd::load_model(&model)?;
+                let s = skin_cmd::scores(skin_cmd::confusion(
+                    &m,
+                    &skin_cmd::load_table(&table)?,
+                    threshold,
+                ));
+                if json {
+                    println!("{}", serde_json::to_string(&s)?);
+                } else {
+                    println!(
+                        "accuracy {:.4}  precision {:.4}  recall {:.4}  F1 {:.4}",
+                        s.accuracy, s.precision, s.recall, s.f1
+                    );
+                }
+            }
+            SkinAction::Cv {
+                table,
+                folds,
+                threshold,
+                json,
+            } => {
+                let samples = skin_cmd::load_table(&table)?;
+                let (per, pooled) = skin_cmd::cross_validate(&samples, folds, threshold)?;
+                if json {
+                    println!("{}", serde_json::json!({"folds": per, "pooled": pooled}));
+                } else {
+                    for (i, s) in per.iter().enumerate() {
+                        println!(
+                            "fold {}: accuracy {:.4}  precision {:.4}  recall {:.4}  F1 {:.4}",
+                            i + 1,
+                            s.accuracy,
+                            s.precision,
+                            s.recall,
+                            s.f1
+                        );
+                    }
+                    println!(
+                        "pooled: accuracy {:.4}  precision {:.4}  recall {:.4}  F1 {:.4}",
+                        pooled.accuracy, pooled.precision, pooled.recall, pooled.f1
+                    );
+                }
+            }
+        },
+        Command::Background { action } => match action {
+            BackgroundAction::Run {
+                input,
+                output,
+                config,
+                model,
+                shadows,
+                probability,
+            } => {
+                let mut p = background_cmd::load_params(config.as_deref())?;
+                p.detect_shadows |= shadows;
+                background_cmd::run(&input, &output, model, p, probability.as_deref())?;
+            }
+            BackgroundAction::Eval {
+                input,
+                groundtruth,
+                range,
+                config,
+                model,
+                shadows,
+                json,
+            } => {
+                let mut p = background_cmd::load_params(config.as_deref())?;
+                p.detect_shadows |= shadows;
+                let range = background_cmd::parse_range(&range)?;
+                let r = background_cmd::eval(&input, &groundtruth, range, model, p, json)?;
+                if json {
+                    println!("{}", serde_json::to_string(&r)?);
+                } else {
+                    println!(
+                        "model {:?} ({} B/pixel), frames {}..={} scored\nprecision {:.3}  recall {:.3}  F-measure {:.3}\nupdate {:.2} ns/pixel (one thread), {:.2} ms/frame end to end",
+                        r.model,
+                        r.bytes_per_pixel,
+                        range.0,
+                        range.1,
+                        r.precision,
+                        r.recall,
+                        r.f_measure,
+                        r.update_ns_per_pixel,
+                        r.ms_per_frame
+                    );
+                }
+            }
+        },
         Command::Vectors { action } => match action {
             VectorsAction::Generate { out } => {
                 let bytes = gesticam_host::vectors::generate()
@@ -62,10 +286,17 @@ fn main() -> Result<()> {
                 let f = VectorFile::parse(&bytes)
                     .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
                 let mut scratch = vec![0u8; 1 << 20];
+                let (mut a, mut b, mut c) = gesticam_host::vectors::work_buffers();
+                let mut work = gesticam_core::vectors::Work {
+                    u8s: &mut a,
+                    u16s: &mut b,
+                    u32s: &mut c,
+                };
                 let t0 = Instant::now();
                 let (n, same) = check_all(
                     &f,
                     &mut scratch,
+                    &mut work,
                     || t0.elapsed().as_nanos() as u64,
                     |r| {
                         let name = Group::from_id(r.group).map_or("unknown", |g| g.name());

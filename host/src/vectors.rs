@@ -6,10 +6,15 @@
 //! it after changing a stage, and commit it, so that core tests, host tests and the emulated board
 //! all compare against the same bytes.
 
+use crate::scene;
+use gesticam_core::background::BackgroundParams;
+use gesticam_core::blobs::BlobParams;
 use gesticam_core::camera::{Distortion, Intrinsics};
+use gesticam_core::hypotheses::TrackParams;
 use gesticam_core::kinematics::ArmLengths;
+use gesticam_core::skin::{BINS, SkinModel, SkinParams};
 use gesticam_core::vectors::{
-    self, Group, HEADER_LEN, VectorError, Writer, camera, kinematics, particles,
+    self, Group, HEADER_LEN, VectorError, Work, Writer, camera, frontend, kinematics, particles,
 };
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
@@ -23,6 +28,27 @@ const SCRATCH: usize = 1 << 20;
 
 fn uniform(rng: &mut Pcg32, lo: f32, hi: f32) -> f32 {
     lo + (hi - lo) * ((rng.next_u32() >> 8) as f32 / 16_777_216.0)
+}
+
+/// Working memory of the sizes every vector group fits in.
+pub fn work_buffers() -> (Vec<u8>, Vec<u16>, Vec<u32>) {
+    (
+        vec![0; vectors::WORK_U8],
+        vec![0; vectors::WORK_U16],
+        vec![0; vectors::WORK_U32],
+    )
+}
+
+/// A synthetic skin model: P(skin) falls off with the chroma distance from the scene's skin.
+pub fn synthetic_skin_model() -> SkinModel {
+    let mut prob_q16 = [0u16; BINS * BINS];
+    let (su, sv) = (scene::SKIN_UV.0 as f32 / 8.0, scene::SKIN_UV.1 as f32 / 8.0);
+    for (i, p) in prob_q16.iter_mut().enumerate() {
+        let (bu, bv) = ((i / BINS) as f32 + 0.5, (i % BINS) as f32 + 0.5);
+        let d2 = (bu - su).powi(2) + (bv - sv).powi(2);
+        *p = (65535.0 * (1.0 - d2 / 6.0).max(0.0)) as u16;
+    }
+    SkinModel { prob_q16 }
 }
 
 /// Collects records and writes the file.
@@ -42,8 +68,20 @@ impl Builder {
         let n = w.len();
         inb.truncate(n);
         let mut out = vec![0u8; SCRATCH];
-        let m = vectors::compute(group.id(), &inb, &mut out)?;
-        out.truncate(m);
+        let (mut a, mut b, mut c) = work_buffers();
+        let mut work = Work {
+            u8s: &mut a,
+            u16s: &mut b,
+            u32s: &mut c,
+        };
+        let m = vectors::compute(group.id(), &inb, &mut out, &mut work).inspect_err(|e| {
+            eprintln!(
+                "vector {} of group {} failed: {e}",
+                self.records.len(),
+                group.name()
+            )
+        })?;
+        out.truncate(m.bytes);
         self.records.push((group.id(), inb, out));
         Ok(())
     }
@@ -230,7 +268,101 @@ pub fn generate() -> Result<Vec<u8>, VectorError> {
         particles::encode(w, 1, &[], [0.1; 3], true)
     })?;
 
+    image_stages(&mut b)?;
     b.finish()
+}
+
+fn image_stages(b: &mut Builder) -> Result<(), VectorError> {
+    let (w, h) = (160u16, 120u16);
+    let seq: Vec<scene::SceneFrame> = (0..12).map(|t| scene::render(w, h, t, 5, SEED)).collect();
+    let frames: Vec<&[u8]> = seq.iter().map(|f| f.yuyv.as_slice()).collect();
+    let bgp = BackgroundParams::default();
+    b.add(Group::BackgroundBoard, |wr| {
+        frontend::encode_background(wr, &bgp, w, h, &frames[..8])
+    })?;
+    let bad = BackgroundParams {
+        var_min: 90.0,
+        ..bgp
+    };
+    b.add(Group::BackgroundBoard, |wr| {
+        frontend::encode_background(wr, &bad, w, h, &frames[..1])
+    })?;
+    let small: Vec<scene::SceneFrame> = (0..8)
+        .map(|t| scene::render(64, 48, t, 4, SEED + 1))
+        .collect();
+    let sf: Vec<&[u8]> = small.iter().map(|f| f.yuyv.as_slice()).collect();
+    b.add(Group::BackgroundHost, |wr| {
+        frontend::encode_background(wr, &bgp, 64, 48, &sf)
+    })?;
+    let shadows = BackgroundParams {
+        detect_shadows: true,
+        learning_rate: Some(0.01),
+        ..bgp
+    };
+    b.add(Group::BackgroundHost, |wr| {
+        frontend::encode_background(wr, &shadows, 64, 48, &sf)
+    })?;
+
+    let model = synthetic_skin_model();
+    let skin_in: Vec<(&[u8], &[u8], &[u8])> = seq[5..8]
+        .iter()
+        .map(|f| (f.yuyv.as_slice(), f.person.as_slice(), f.skin.as_slice()))
+        .collect();
+    for (gamma, n) in [(0.8f32, 3), (0.3, 1)] {
+        let p = SkinParams {
+            gamma,
+            min_frames: 1,
+        };
+        b.add(Group::Skin, |wr| {
+            frontend::encode_skin(wr, &model, &p, w, h, &skin_in[..n])
+        })?;
+    }
+
+    let n = w as usize * h as usize;
+    let skin_prob: Vec<u8> = seq[8]
+        .skin
+        .iter()
+        .zip(&seq[8].person)
+        .map(|(&s, &p)| {
+            if s != 0 {
+                200
+            } else if p != 0 {
+                90
+            } else {
+                0
+            }
+        })
+        .collect();
+    let zeros = vec![0u8; n];
+    let full = vec![255u8; n];
+    let mut rng = Pcg32::seed_from_u64(SEED + 2);
+    let speckle: Vec<u8> = (0..n)
+        .map(|_| if rng.next_u32() % 5 == 0 { 255 } else { 0 })
+        .collect();
+    let images: [&[u8]; 4] = [&skin_prob, &zeros, &full, &speckle];
+    b.add(Group::Blobs, |wr| {
+        frontend::encode_blobs(wr, &BlobParams::default(), w, h, &images)
+    })?;
+    let loose = BlobParams {
+        t_low: 100,
+        t_high: 250,
+        min_area: 1,
+    };
+    b.add(Group::Blobs, |wr| {
+        frontend::encode_blobs(wr, &loose, w, h, &images)
+    })?;
+
+    let cfg = frontend::FrontendConfig {
+        background: bgp,
+        skin_model: model,
+        skin: SkinParams::default(),
+        blobs: BlobParams::default(),
+        track: TrackParams::default(),
+    };
+    b.add(Group::Frontend, |wr| {
+        frontend::encode_frontend(wr, &cfg, w, h, &frames[..10])
+    })?;
+    Ok(())
 }
 
 #[cfg(test)]

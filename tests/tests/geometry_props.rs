@@ -36,13 +36,30 @@ fn angles_in(l: JointLimits) -> impl Strategy<Value = ArmAngles> {
         })
 }
 
+/// θ1..θ3 over everything the analytic IK returns, θ4 over the human elbow range (0..160°):
+/// a fully folded arm (θ4 → 180°) fixes the elbow as badly as a straight one, and no arm folds so.
+const JOINT_RANGE: JointLimits = JointLimits {
+    min_rad: [
+        JointLimits::ANALYTIC.min_rad[0],
+        JointLimits::ANALYTIC.min_rad[1],
+        JointLimits::ANALYTIC.min_rad[2],
+        JointLimits::HUMAN.min_rad[3],
+    ],
+    max_rad: [
+        JointLimits::ANALYTIC.max_rad[0],
+        JointLimits::ANALYTIC.max_rad[1],
+        JointLimits::ANALYTIC.max_rad[2],
+        JointLimits::HUMAN.max_rad[3],
+    ],
+};
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 
     /// FK, swivel of the FK elbow, IK, FK again: the same elbow and wrist, within 1e-4 of the
-    /// limb length, over the whole analytic joint range.
+    /// limb length, over the joint range.
     #[test]
-    fn fk_ik_fk_round_trip(l in lengths(), a in angles_in(JointLimits::ANALYTIC)) {
+    fn fk_ik_fk_round_trip(l in lengths(), a in angles_in(JOINT_RANGE)) {
         let p = kinematics::forward(&l, &a);
         let phi = kinematics::swivel_angle(p.elbow_mm, p.wrist_mm);
         // a fully folded arm puts the wrist at the shoulder only when L1 = L2

@@ -18,10 +18,17 @@ fn corrupted() -> Vec<u8> {
 
 fn host_run(bytes: &[u8]) -> (u32, String) {
     let mut scratch = vec![0u8; 1 << 20];
+    let (mut a, mut b, mut c) = gesticam_host::vectors::work_buffers();
+    let mut work = gesticam_core::vectors::Work {
+        u8s: &mut a,
+        u16s: &mut b,
+        u32s: &mut c,
+    };
     let mut text = String::new();
     let code = run(
         bytes,
         &mut scratch,
+        &mut work,
         || 0,
         ClockUnit::Nanos,
         |a| {
@@ -46,7 +53,7 @@ fn host_run_is_identical_and_catches_corruption() {
     let (code, text) = host_run(&committed());
     assert_eq!(code, EXIT_IDENTICAL, "{text}");
     assert!(
-        text.lines().filter(|l| l.contains(" identical ")).count() >= 5,
+        text.lines().filter(|l| l.contains(" identical ")).count() >= 10,
         "{text}"
     );
     let (code, text) = host_run(&corrupted());

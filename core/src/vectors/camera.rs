@@ -94,7 +94,7 @@ pub fn encode_unproject(
     pixels.iter().try_for_each(|p| w.f32s(p))
 }
 
-pub(super) fn compute_project(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<(), VectorError> {
+pub(super) fn compute_project(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<u32, VectorError> {
     let cam = decode_camera(r)?;
     status(w, &cam)?;
     let n = r.u32()?;
@@ -106,10 +106,13 @@ pub(super) fn compute_project(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<
             w.f32s(&res.unwrap_or([0.0; 2]))?;
         }
     }
-    Ok(())
+    Ok(n)
 }
 
-pub(super) fn compute_unproject(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<(), VectorError> {
+pub(super) fn compute_unproject(
+    r: &mut Reader<'_>,
+    w: &mut Writer<'_>,
+) -> Result<u32, VectorError> {
     let cam = decode_camera(r)?;
     status(w, &cam)?;
     let n = r.u32()?;
@@ -130,5 +133,5 @@ pub(super) fn compute_unproject(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Resul
             }
         }
     }
-    Ok(())
+    Ok(n)
 }

@@ -46,9 +46,10 @@ fn lengths(r: &mut Reader<'_>) -> Result<ArmLengths, VectorError> {
     Ok(ArmLengths { upper_mm, fore_mm })
 }
 
-pub(super) fn compute_forward(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<(), VectorError> {
+pub(super) fn compute_forward(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<u32, VectorError> {
     let l = lengths(r)?;
-    for _ in 0..r.u32()? {
+    let n = r.u32()?;
+    for _ in 0..n {
         let a = ArmAngles {
             theta_rad: r.f32s::<4>()?,
         };
@@ -56,12 +57,13 @@ pub(super) fn compute_forward(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<
         w.f32s(&p.elbow_mm.to_array())?;
         w.f32s(&p.wrist_mm.to_array())?;
     }
-    Ok(())
+    Ok(n)
 }
 
-pub(super) fn compute_inverse(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<(), VectorError> {
+pub(super) fn compute_inverse(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<u32, VectorError> {
     let l = lengths(r)?;
-    for _ in 0..r.u32()? {
+    let n = r.u32()?;
+    for _ in 0..n {
         let [x, y, z, phi] = r.f32s::<4>()?;
         match kinematics::inverse(&l, Vec3::new(x, y, z), phi) {
             Ok(a) => {
@@ -74,5 +76,5 @@ pub(super) fn compute_inverse(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<
             }
         }
     }
-    Ok(())
+    Ok(n)
 }

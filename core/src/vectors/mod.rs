@@ -23,6 +23,7 @@
 use core::fmt;
 
 pub mod camera;
+pub mod frontend;
 pub mod kinematics;
 pub mod particles;
 
@@ -84,16 +85,31 @@ pub enum Group {
     KinematicsInverse = 4,
     /// Normalise, ESS, resampling and jitter of a particle set.
     Particles = 5,
+    /// The board background model (2 luminance modes) over a frame sequence.
+    BackgroundBoard = 10,
+    /// The host background model (5 modes, Y U V) over a frame sequence.
+    BackgroundHost = 11,
+    /// Skin classification and online adaptation over a frame sequence.
+    Skin = 12,
+    /// Hysteresis labelling and blob moments.
+    Blobs = 13,
+    /// The whole front end: background, skin, blobs, hypotheses.
+    Frontend = 14,
 }
 
 impl Group {
     /// Every group, in file order.
-    pub const ALL: [Group; 5] = [
+    pub const ALL: [Group; 10] = [
         Group::CameraProject,
         Group::CameraUnproject,
         Group::KinematicsForward,
         Group::KinematicsInverse,
         Group::Particles,
+        Group::BackgroundBoard,
+        Group::BackgroundHost,
+        Group::Skin,
+        Group::Blobs,
+        Group::Frontend,
     ];
     /// The group's id in the file.
     pub const fn id(self) -> u16 {
@@ -111,26 +127,83 @@ impl Group {
             Group::KinematicsForward => "kinematics.forward",
             Group::KinematicsInverse => "kinematics.inverse",
             Group::Particles => "particles",
+            Group::BackgroundBoard => "background.board",
+            Group::BackgroundHost => "background.host",
+            Group::Skin => "skin",
+            Group::Blobs => "blobs",
+            Group::Frontend => "frontend",
+        }
+    }
+    /// What one unit of work of the group is (for per-unit instruction counts).
+    pub const fn unit(self) -> &'static str {
+        match self {
+            Group::CameraProject | Group::CameraUnproject => "point",
+            Group::KinematicsForward => "pose",
+            Group::KinematicsInverse => "target",
+            Group::Particles => "filter step",
+            _ => "frame",
         }
     }
 }
 
+/// Caller-lent working memory for the groups that need frame-sized state (the board passes
+/// statics, the host vectors). [`WORK_U8`], [`WORK_U16`] and [`WORK_U32`] values suffice for
+/// every group in this file.
+#[derive(Debug)]
+pub struct Work<'a> {
+    /// Bytes (masks, probability images).
+    pub u8s: &'a mut [u8],
+    /// u16 values (model state, label maps).
+    pub u16s: &'a mut [u16],
+    /// u32 values (labelling scratch).
+    pub u32s: &'a mut [u32],
+}
+
+/// Bytes of [`Work::u8s`] every group fits in.
+pub const WORK_U8: usize = 4 * 160 * 120;
+/// Values of [`Work::u16s`] every group fits in.
+pub const WORK_U16: usize = 160 * 120 * 8;
+/// Values of [`Work::u32s`] every group fits in.
+pub const WORK_U32: usize = 80 * 60 + 1;
+
+/// What a computed vector produced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Computed {
+    /// Output bytes written.
+    pub bytes: usize,
+    /// Units of work done (points, poses, frames, …).
+    pub units: u32,
+}
+
 /// Decodes the input of a vector of `group`, runs the stage, writes the output into `out`, and
 /// returns the number of bytes written.
-pub fn compute(group: u16, input: &[u8], out: &mut [u8]) -> Result<usize, VectorError> {
+pub fn compute(
+    group: u16,
+    input: &[u8],
+    out: &mut [u8],
+    work: &mut Work<'_>,
+) -> Result<Computed, VectorError> {
     let mut r = Reader::new(input);
     let mut w = Writer::new(out);
-    match Group::from_id(group).ok_or(VectorError::UnknownGroup(group))? {
+    let units = match Group::from_id(group).ok_or(VectorError::UnknownGroup(group))? {
         Group::CameraProject => camera::compute_project(&mut r, &mut w)?,
         Group::CameraUnproject => camera::compute_unproject(&mut r, &mut w)?,
         Group::KinematicsForward => kinematics::compute_forward(&mut r, &mut w)?,
         Group::KinematicsInverse => kinematics::compute_inverse(&mut r, &mut w)?,
         Group::Particles => particles::compute(&mut r, &mut w)?,
-    }
+        Group::BackgroundBoard => frontend::compute_background::<2, 1>(&mut r, &mut w, work)?,
+        Group::BackgroundHost => frontend::compute_background::<5, 3>(&mut r, &mut w, work)?,
+        Group::Skin => frontend::compute_skin(&mut r, &mut w, work)?,
+        Group::Blobs => frontend::compute_blobs(&mut r, &mut w, work)?,
+        Group::Frontend => frontend::compute_frontend(&mut r, &mut w, work)?,
+    };
     if !r.is_empty() {
         return Err(VectorError::BadInput);
     }
-    Ok(w.len())
+    Ok(Computed {
+        bytes: w.len(),
+        units,
+    })
 }
 
 /// A little-endian reader over a byte slice; every read is bounds-checked.
@@ -148,6 +221,12 @@ impl<'a> Reader<'a> {
     /// True when everything was read.
     pub fn is_empty(&self) -> bool {
         self.pos >= self.buf.len()
+    }
+    /// Everything not read yet (consumed).
+    pub fn rest(&mut self) -> &'a [u8] {
+        let s = self.buf.get(self.pos..).unwrap_or(&[]);
+        self.pos = self.buf.len();
+        s
     }
     /// The next `n` bytes.
     pub fn bytes(&mut self, n: usize) -> Result<&'a [u8], VectorError> {
@@ -364,15 +443,18 @@ pub struct GroupReport {
     pub errors: u32,
     /// Time spent in `compute` for this group, in the caller's clock units.
     pub clock: u64,
+    /// Units of work done (see [`Group::unit`]).
+    pub units: u32,
 }
 
 /// Recomputes every vector in `file` and calls `report` once per group, in order of first
 /// appearance (records of a group need not be adjacent). `clock` is read around each compute
-/// (the board passes a tick counter, the host nanoseconds); `scratch` receives outputs.
-/// Returns `(vectors, identical)` over the whole file.
+/// (the board passes a tick counter, the host nanoseconds); `scratch` receives outputs and
+/// `work` is the groups' working memory. Returns `(vectors, identical)` over the whole file.
 pub fn check_all(
     file: &VectorFile<'_>,
     scratch: &mut [u8],
+    work: &mut Work<'_>,
     mut clock: impl FnMut() -> u64,
     mut report: impl FnMut(&GroupReport),
 ) -> (u32, u32) {
@@ -389,10 +471,13 @@ pub fn check_all(
         for rec in file.records().filter(|r| r.group == g) {
             rep.vectors += 1;
             let t0 = clock();
-            let res = compute(rec.group, rec.input, scratch);
+            let res = compute(rec.group, rec.input, scratch, work);
             rep.clock += clock().wrapping_sub(t0);
             match res {
-                Ok(n) if scratch.get(..n) == Some(rec.expected) => rep.identical += 1,
+                Ok(c) if scratch.get(..c.bytes) == Some(rec.expected) => {
+                    rep.identical += 1;
+                    rep.units += c.units;
+                }
                 Ok(_) => {}
                 Err(_) => rep.errors += 1,
             }
@@ -442,9 +527,15 @@ mod tests {
         assert!(!f.is_empty());
         let mut scratch = std::vec![0u8; 1 << 20];
         let mut groups = 0;
+        let (mut a, mut b, mut c) = test_work();
         let (n, same) = check_all(
             &f,
             &mut scratch,
+            &mut Work {
+                u8s: &mut a,
+                u16s: &mut b,
+                u32s: &mut c,
+            },
             || 0,
             |r| {
                 groups += 1;
@@ -474,21 +565,41 @@ mod tests {
         v[last] ^= 1;
         let f = VectorFile::parse(&v).unwrap();
         let mut scratch = std::vec![0u8; 1 << 20];
-        let (n, same) = check_all(&f, &mut scratch, || 0, |_| {});
+        let (mut a, mut b, mut c) = test_work();
+        let mut work = Work {
+            u8s: &mut a,
+            u16s: &mut b,
+            u32s: &mut c,
+        };
+        let (n, same) = check_all(&f, &mut scratch, &mut work, || 0, |_| {});
         assert_eq!(same + 1, n);
+    }
+
+    fn test_work() -> (std::vec::Vec<u8>, std::vec::Vec<u16>, std::vec::Vec<u32>) {
+        (
+            std::vec![0; WORK_U8],
+            std::vec![0; WORK_U16],
+            std::vec![0; WORK_U32],
+        )
     }
 
     #[test]
     fn compute_survives_garbage() {
-        let mut out = [0u8; 4096];
+        let mut out = std::vec![0u8; 1 << 16];
+        let (mut a, mut b, mut c) = test_work();
+        let mut work = Work {
+            u8s: &mut a,
+            u16s: &mut b,
+            u32s: &mut c,
+        };
         for g in Group::ALL {
-            for len in [0usize, 1, 7, 64, 300] {
+            for len in [0usize, 1, 7, 64, 300, 5000] {
                 let junk: std::vec::Vec<u8> = (0..len).map(|i| (i * 37 + 11) as u8).collect();
-                let _ = compute(g.id(), &junk, &mut out);
+                let _ = compute(g.id(), &junk, &mut out, &mut work);
             }
         }
         assert_eq!(
-            compute(999, &[], &mut out),
+            compute(999, &[], &mut out, &mut work),
             Err(VectorError::UnknownGroup(999))
         );
     }

@@ -43,7 +43,7 @@ pub fn encode(
     w.u8(multinomial as u8)
 }
 
-pub(super) fn compute(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<(), VectorError> {
+pub(super) fn compute(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<u32, VectorError> {
     let seed = r.u64()?;
     let n = r.u32()? as usize;
     if n > CAPACITY {
@@ -80,8 +80,9 @@ pub(super) fn compute(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<(), Vect
             w.u8(0)?;
             w.f32(ess)?;
             w.f32s(&mean)?;
-            set.states().iter().try_for_each(|s| w.f32s(s))
+            set.states().iter().try_for_each(|s| w.f32s(s))?;
         }
-        Err(e) => w.u8(particle_error_code(&e)),
+        Err(e) => w.u8(particle_error_code(&e))?,
     }
+    Ok(1)
 }

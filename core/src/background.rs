@@ -1,0 +1,878 @@
+//! Per-pixel adaptive Gaussian mixture background model (Zivkovic 2004/2006, after
+//! Stauffer–Grimson; the thesis's equations 4–8), in integer fixed point, on YUYV directly.
+//!
+//! Each pixel keeps up to `K` modes, sorted by weight, each with one variance shared by its `C`
+//! channels (`C = 3`: Y, U, V of the pixel — U and V are the pair's shared chroma; `C = 1`:
+//! luminance only). Per frame, with learning rate α = 1/min(2·frames, history) (or a fixed rate):
+//!
+//! - every weight: `π ← π + α(o − π) − α·c_T` (o = 1 for the owning mode, else 0; `c_T` the
+//!   complexity-reduction prior), a mode whose weight falls below zero is dropped;
+//! - the owning mode — the first (heaviest) within `T_g` squared Mahalanobis distance — moves:
+//!   `ρ = α/π`, `μ ← μ + ρ(x − μ)`, `σ² ← σ² + ρ(|x − μ|² − σ²)`, clamped to `[σ²_min, σ²_max]`,
+//!   and bubbles up to keep the modes sorted;
+//! - no owner: a new mode `π = α, μ = x, σ² = σ²_0` replaces the lightest when all `K` are used;
+//! - weights are renormalised to sum to one;
+//! - the pixel is background when it lies within `T_b` of one of the heaviest modes whose
+//!   weights sum to at most `1 − c_f` (the background ratio).
+//!
+//! ## Fixed-point formats
+//! Storage is a flat `[u16]` lent by the caller, `K·(2 + C)` values per pixel:
+//! `weight_q16` (weight · 65535, 0 = unused slot), `var_q8` (σ² · 256), `mean_q8[C]` (μ · 256).
+//! Squared distances are `d2_q8` (·256), thresholds `*_q4` (·16), rates `*_q16` (·65536).
+//! Every product that can exceed 32 bits is computed in 64 bits. The per-pixel path has no
+//! division: ρ = α/π uses a 256-entry reciprocal table (relative error below 2⁻⁹), and the
+//! renormalisation a first-order scale while the weight sum is within 256 LSB of one. The
+//! remaining divisions (a new mode, a tiny weight, the probability image) are by a weight sum or
+//! weight ≥ 1 or a variance ≥ σ²_min > 0, so none divides by zero. The update is O(K) per pixel.
+//!
+//! Memory: `2·K·(2 + C)` bytes per pixel: [`HostBackground`] 50 B, [`BoardBackground`] 12 B
+//! (a stereo 160x120 pair: 461 KB).
+//!
+//! Guarantees: after [`BackgroundModel::new`] returns `Ok`, [`BackgroundModel::update`] either
+//! rejects a frame or mask of another size with [`BackgroundError::SizeMismatch`] or processes
+//! every pixel without panicking, indexing out of bounds or overflowing.
+
+use crate::image::{ImageError, MaskMut, YuyvFrame};
+use core::fmt;
+use serde::{Deserialize, Serialize};
+
+/// Mask value of a background pixel.
+pub const MASK_BACKGROUND: u8 = 0;
+/// Mask value of a shadow pixel (only with shadow detection on).
+pub const MASK_SHADOW: u8 = 127;
+/// Mask value of a foreground pixel.
+pub const MASK_FOREGROUND: u8 = 255;
+
+/// The host configuration: 5 modes over Y, U, V (OpenCV MOG2's mixture size), 50 bytes/pixel.
+pub type HostBackground<'a> = BackgroundModel<'a, 5, 3>;
+/// The board configuration: 2 luminance modes, 12 bytes/pixel (a 160x120 stereo pair: 461 KB).
+pub type BoardBackground<'a> = BackgroundModel<'a, 2, 1>;
+
+/// Parameters, with OpenCV MOG2's defaults.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BackgroundParams {
+    /// Frames of history: α = 1/min(2·frames, history). Default 500.
+    pub history: u32,
+    /// A fixed learning rate in (0, 1] instead of the automatic one; `None` (default): automatic.
+    pub learning_rate: Option<f32>,
+    /// T_b: squared Mahalanobis distance within which a pixel matches a background mode.
+    /// Default 16.
+    pub var_threshold: f32,
+    /// T_g: squared Mahalanobis distance within which a pixel is owned by (updates) a mode;
+    /// otherwise a new mode is made. Default 9.
+    pub var_threshold_gen: f32,
+    /// 1 − c_f: the weight of the modes that make up the background. Default 0.9.
+    pub background_ratio: f32,
+    /// σ²_0 of a new mode (grey levels²). Default 15.
+    pub var_init: f32,
+    /// Lower clamp of σ². Default 4.
+    pub var_min: f32,
+    /// Upper clamp of σ² (at most 255). Default 75.
+    pub var_max: f32,
+    /// c_T, the complexity-reduction prior that prunes unsupported modes. Default 0.05.
+    pub complexity_reduction: f32,
+    /// Mark shadows (value 127) instead of foreground. Default off.
+    pub detect_shadows: bool,
+    /// τ: a shadow is a darkening by a factor in [τ, 1) of a background mode. Default 0.5.
+    pub shadow_threshold: f32,
+}
+
+impl Default for BackgroundParams {
+    fn default() -> Self {
+        BackgroundParams {
+            history: 500,
+            learning_rate: None,
+            var_threshold: 16.0,
+            var_threshold_gen: 9.0,
+            background_ratio: 0.9,
+            var_init: 15.0,
+            var_min: 4.0,
+            var_max: 75.0,
+            complexity_reduction: 0.05,
+            detect_shadows: false,
+            shadow_threshold: 0.5,
+        }
+    }
+}
+
+/// Why a background model cannot be made or updated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum BackgroundError {
+    /// A parameter is out of its range; names which.
+    BadParameter(&'static str),
+    /// The storage lent is too small: `needed` u16 values.
+    StorageTooSmall {
+        /// Values given.
+        len: usize,
+        /// Values needed.
+        needed: usize,
+    },
+    /// A frame or mask has another size than the model.
+    SizeMismatch(ImageError),
+    /// Zero width or height.
+    Empty,
+}
+
+impl fmt::Display for BackgroundError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            BackgroundError::BadParameter(p) => {
+                write!(f, "background parameter {p} is out of range")
+            }
+            BackgroundError::StorageTooSmall { len, needed } => write!(
+                f,
+                "background storage holds {len} u16 values, the model needs {needed}"
+            ),
+            BackgroundError::SizeMismatch(e) => write!(f, "background: {e}"),
+            BackgroundError::Empty => write!(f, "background model of zero size"),
+        }
+    }
+}
+
+impl core::error::Error for BackgroundError {}
+
+/// Counts of one update.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct FrameStats {
+    /// Pixels marked foreground.
+    pub foreground: u32,
+    /// Pixels marked shadow.
+    pub shadow: u32,
+}
+
+/// Parameters in the fixed-point formats the kernel uses.
+#[derive(Clone, Copy, Debug)]
+struct Fixed {
+    tb_q4: u32,
+    tg_q4: u32,
+    tb_weight_q16: u32,
+    var_init_q8: u16,
+    var_min_q8: u32,
+    var_max_q8: u32,
+    ct_q16: u32,
+    tau_q8: u32,
+    fixed_alpha_q16: Option<u32>,
+}
+
+fn q(v: f32, scale: f32) -> u32 {
+    // all inputs validated finite and in range, so the cast is exact up to rounding
+    (v * scale + 0.5) as u32
+}
+
+impl BackgroundParams {
+    fn fixed(&self) -> Result<Fixed, BackgroundError> {
+        let p = self;
+        let ok = |v: f32, lo: f32, hi: f32| v.is_finite() && v >= lo && v <= hi;
+        if p.history == 0 {
+            return Err(BackgroundError::BadParameter("history"));
+        }
+        if let Some(a) = p.learning_rate
+            && !(a.is_finite() && a > 0.0 && a <= 1.0)
+        {
+            return Err(BackgroundError::BadParameter("learning_rate"));
+        }
+        if !ok(p.var_threshold, 0.0625, 1000.0) {
+            return Err(BackgroundError::BadParameter("var_threshold"));
+        }
+        if !ok(p.var_threshold_gen, 0.0625, 1000.0) {
+            return Err(BackgroundError::BadParameter("var_threshold_gen"));
+        }
+        if !(p.background_ratio.is_finite()
+            && p.background_ratio > 0.0
+            && p.background_ratio <= 1.0)
+        {
+            return Err(BackgroundError::BadParameter("background_ratio"));
+        }
+        if !ok(p.var_min, 0.01, 255.0) {
+            return Err(BackgroundError::BadParameter("var_min"));
+        }
+        if !ok(p.var_max, p.var_min, 255.0) {
+            return Err(BackgroundError::BadParameter("var_max"));
+        }
+        if !ok(p.var_init, p.var_min, p.var_max) {
+            return Err(BackgroundError::BadParameter("var_init"));
+        }
+        if !ok(p.complexity_reduction, 0.0, 0.99) {
+            return Err(BackgroundError::BadParameter("complexity_reduction"));
+        }
+        if !ok(p.shadow_threshold, 0.0, 1.0) {
+            return Err(BackgroundError::BadParameter("shadow_threshold"));
+        }
+        Ok(Fixed {
+            tb_q4: q(p.var_threshold, 16.0),
+            tg_q4: q(p.var_threshold_gen, 16.0),
+            tb_weight_q16: q(p.background_ratio, 65535.0),
+            var_init_q8: q(p.var_init, 256.0).min(65535) as u16,
+            var_min_q8: q(p.var_min, 256.0).max(1),
+            var_max_q8: q(p.var_max, 256.0).min(65535),
+            ct_q16: q(p.complexity_reduction, 65536.0),
+            tau_q8: q(p.shadow_threshold, 256.0),
+            fixed_alpha_q16: p.learning_rate.map(|a| q(a, 65536.0).max(1)),
+        })
+    }
+}
+
+/// The foreground-probability lookup: entry `i` is 255·F(i/4), F the χ² CDF with `C` degrees of
+/// freedom, so a pixel at squared Mahalanobis distance m from its best background mode gets
+/// probability F(m) of not being drawn from it.
+fn chi2_cdf_lut(dof: usize) -> [u8; 256] {
+    let mut lut = [0u8; 256];
+    for (i, v) in lut.iter_mut().enumerate() {
+        let m = i as f32 * 0.25;
+        let s = libm::sqrtf(0.5 * m);
+        let cdf = match dof {
+            1 => libm::erff(s),
+            2 => 1.0 - libm::expf(-0.5 * m),
+            _ => {
+                libm::erff(s) - libm::sqrtf(2.0 * m / core::f32::consts::PI) * libm::expf(-0.5 * m)
+            }
+        };
+        *v = (cdf.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+    }
+    lut
+}
+
+/// The background model over caller-lent storage of [`BackgroundModel::storage_len`] values.
+pub struct BackgroundModel<'a, const K: usize, const C: usize> {
+    modes: &'a mut [u16],
+    width: u16,
+    height: u16,
+    frames: u32,
+    history: u32,
+    fx: Fixed,
+    detect_shadows: bool,
+    prob_lut: [u8; 256],
+}
+
+impl<'a, const K: usize, const C: usize> BackgroundModel<'a, K, C> {
+    const CHECK: () = assert!(
+        K >= 1 && K <= 8 && (C == 1 || C == 3),
+        "K in 1..=8, C is 1 or 3"
+    );
+    /// u16 values per mode.
+    pub const MODE_LEN: usize = 2 + C;
+    /// u16 values per pixel.
+    pub const PIXEL_LEN: usize = K * (2 + C);
+    /// Bytes of state per pixel.
+    pub const BYTES_PER_PIXEL: usize = 2 * K * (2 + C);
+
+    /// u16 values of storage needed for a `width`x`height` model.
+    pub const fn storage_len(width: u16, height: u16) -> usize {
+        width as usize * height as usize * Self::PIXEL_LEN
+    }
+
+    /// A model over `storage` (cleared here), for frames of `width`x`height`.
+    pub fn new(
+        storage: &'a mut [u16],
+        width: u16,
+        height: u16,
+        params: &BackgroundParams,
+    ) -> Result<Self, BackgroundError> {
+        let needed = Self::storage_len(width, height);
+        if let Some(m) = storage.get_mut(..needed) {
+            m.fill(0);
+        }
+        Self::resume(storage, width, height, params, 0)
+    }
+
+    /// Re-attaches a model to `storage` that holds the state of an earlier model of the same
+    /// size and configuration (kept across a reset, or between calls on the host), which had
+    /// seen `frames` frames. Any storage content is safe: updates never fail or panic on it,
+    /// though garbage state classifies like garbage until it is relearnt.
+    pub fn resume(
+        storage: &'a mut [u16],
+        width: u16,
+        height: u16,
+        params: &BackgroundParams,
+        frames: u32,
+    ) -> Result<Self, BackgroundError> {
+        let () = Self::CHECK;
+        if width == 0 || height == 0 {
+            return Err(BackgroundError::Empty);
+        }
+        let fx = params.fixed()?;
+        let needed = Self::storage_len(width, height);
+        let len = storage.len();
+        let modes = storage
+            .get_mut(..needed)
+            .ok_or(BackgroundError::StorageTooSmall { len, needed })?;
+        Ok(BackgroundModel {
+            modes,
+            width,
+            height,
+            frames,
+            history: params.history,
+            fx,
+            detect_shadows: params.detect_shadows,
+            prob_lut: chi2_cdf_lut(C),
+        })
+    }
+
+    /// Frames seen so far.
+    pub fn frames(&self) -> u32 {
+        self.frames
+    }
+
+    /// The learning rate of the next update, Q16.
+    fn alpha_q16(&self) -> u32 {
+        match self.fx.fixed_alpha_q16 {
+            Some(a) if self.frames > 0 => a,
+            _ => {
+                let n = (2 * (self.frames as u64 + 1))
+                    .min(self.history as u64)
+                    .max(1);
+                ((65536 + n / 2) / n) as u32
+            }
+        }
+    }
+
+    /// The modes of pixel `(x, y)` as `(weight, variance, mean[C])` in real units, heaviest
+    /// first (for inspection and tests).
+    pub fn modes_at(&self, x: u16, y: u16) -> impl Iterator<Item = (f32, f32, [f32; C])> + '_ {
+        let i = (y as usize * self.width as usize + x as usize) * Self::PIXEL_LEN;
+        let px = self.modes.get(i..i + Self::PIXEL_LEN).unwrap_or(&[]);
+        px.chunks_exact(Self::MODE_LEN)
+            .take_while(|m| m.first().is_some_and(|&w| w > 0))
+            .map(|m| {
+                let mut mean = [0.0f32; C];
+                for (c, v) in mean.iter_mut().enumerate() {
+                    *v = m.get(2 + c).copied().unwrap_or(0) as f32 / 256.0;
+                }
+                (
+                    m.first().copied().unwrap_or(0) as f32 / 65535.0,
+                    m.get(1).copied().unwrap_or(0) as f32 / 256.0,
+                    mean,
+                )
+            })
+    }
+
+    /// Learns `frame` and classifies it into `mask` (0 background, 255 foreground, 127 shadow);
+    /// when `prob` is given, writes the foreground probability (0..=255) there too.
+    pub fn update(
+        &mut self,
+        frame: &YuyvFrame<'_>,
+        mask: &mut MaskMut<'_>,
+        prob: Option<&mut MaskMut<'_>>,
+    ) -> Result<FrameStats, BackgroundError> {
+        let size = (self.width, self.height);
+        let check = |w: u16, h: u16| {
+            if (w, h) == size {
+                Ok(())
+            } else {
+                Err(BackgroundError::SizeMismatch(ImageError::SizeMismatch {
+                    expected: size,
+                    found: (w, h),
+                }))
+            }
+        };
+        check(frame.width(), frame.height())?;
+        check(mask.width(), mask.height())?;
+        if let Some(p) = prob.as_deref() {
+            check(p.width(), p.height())?;
+        }
+        let alpha = self.alpha_q16();
+        self.frames = self.frames.saturating_add(1);
+        let k = Kernel {
+            fx: self.fx,
+            alpha_q16: alpha,
+            prune_q16: ((alpha as u64 * self.fx.ct_q16 as u64 + 32768) >> 16) as u32,
+            detect_shadows: self.detect_shadows,
+            lut: &self.prob_lut,
+        };
+        // C is 1 or 3 (checked at compile time): mode arrays of 3 or 5 u16.
+        Ok(match C {
+            1 => k.frame::<K, 1, 3>(self.modes, self.width, frame, mask, prob),
+            _ => k.frame::<K, 3, 5>(self.modes, self.width, frame, mask, prob),
+        })
+    }
+}
+
+/// The pixel's feature in Q8: `[Y]` or `[Y, U, V]`.
+#[inline(always)]
+fn feature<const C: usize>(y: u8, u: u8, v: u8) -> [u32; C] {
+    let mut x = [(y as u32) << 8; C];
+    if let Some(e) = x.get_mut(1) {
+        *e = (u as u32) << 8;
+    }
+    if let Some(e) = x.get_mut(2) {
+        *e = (v as u32) << 8;
+    }
+    x
+}
+
+struct Kernel<'l> {
+    fx: Fixed,
+    alpha_q16: u32,
+    prune_q16: u32,
+    detect_shadows: bool,
+    lut: &'l [u8; 256],
+}
+
+impl Kernel<'_> {
+    /// Every pixel of a frame; `modes` holds `width·height·K` modes of `M = 2 + C` values.
+    fn frame<const K: usize, const C: usize, const M: usize>(
+        &self,
+        modes: &mut [u16],
+        width: u16,
+        frame: &YuyvFrame<'_>,
+        mask: &mut MaskMut<'_>,
+        prob: Option<&mut MaskMut<'_>>,
+    ) -> FrameStats {
+        match prob {
+            Some(p) => self.frame_impl::<K, C, M, true>(modes, width, frame, mask, Some(p)),
+            None => self.frame_impl::<K, C, M, false>(modes, width, frame, mask, None),
+        }
+    }
+
+    fn frame_impl<const K: usize, const C: usize, const M: usize, const PROB: bool>(
+        &self,
+        modes: &mut [u16],
+        width: u16,
+        frame: &YuyvFrame<'_>,
+        mask: &mut MaskMut<'_>,
+        mut prob: Option<&mut MaskMut<'_>>,
+    ) -> FrameStats {
+        let mut stats = FrameStats::default();
+        let (modes, _) = modes.as_chunks_mut::<M>();
+        let w = width as usize;
+        let mut dummy = [0u8; 2];
+        for (y, model_row) in modes.chunks_exact_mut(w * K).enumerate() {
+            let y = y as u16;
+            let (Some(src), Some(dst)) = (frame.row(y), mask.row_mut(y)) else {
+                break;
+            };
+            let mut prow = prob.as_deref_mut().and_then(|p| p.row_mut(y));
+            for (pi, ((px2, src4), dst2)) in model_row
+                .chunks_exact_mut(2 * K)
+                .zip(src.chunks_exact(4))
+                .zip(dst.chunks_exact_mut(2))
+                .enumerate()
+            {
+                let (pa, pb) = px2.split_at_mut(K);
+                let (Ok(pa), Ok(pb)) = (
+                    <&mut [[u16; M]; K]>::try_from(pa),
+                    <&mut [[u16; M]; K]>::try_from(pb),
+                ) else {
+                    break;
+                };
+                let (y0, u, y1, v) = (src4[0], src4[1], src4[2], src4[3]);
+                let (l0, p0) = self.pixel::<K, C, M, PROB>(pa, &feature::<C>(y0, u, v));
+                let (l1, p1) = self.pixel::<K, C, M, PROB>(pb, &feature::<C>(y1, u, v));
+                dst2[0] = l0;
+                dst2[1] = l1;
+                if PROB {
+                    let out = prow
+                        .as_deref_mut()
+                        .and_then(|r| r.get_mut(2 * pi..2 * pi + 2))
+                        .unwrap_or(&mut dummy);
+                    out[0] = p0;
+                    out[1] = p1;
+                }
+                stats.foreground += (l0 == MASK_FOREGROUND) as u32 + (l1 == MASK_FOREGROUND) as u32;
+                stats.shadow += (l0 == MASK_SHADOW) as u32 + (l1 == MASK_SHADOW) as u32;
+            }
+        }
+        stats
+    }
+
+    /// One pixel: update its modes in place, return (mask value, foreground probability).
+    #[inline(always)]
+    fn pixel<const K: usize, const C: usize, const M: usize, const PROB: bool>(
+        &self,
+        modes: &mut [[u16; M]; K],
+        x: &[u32; C],
+    ) -> (u8, u8) {
+        let alpha = self.alpha_q16 as i32;
+        let prune = self.prune_q16 as i32;
+        let mut total: u32 = 0; // weight sum of the modes kept, Q16
+        let mut cum_bg: u32 = 0; // updated weight of the modes before the current one, Q16
+        let mut fits = false;
+        let mut background = false;
+        let mut pruned = false;
+        let mut best_m_q4 = u32::MAX;
+        let mut n = 0usize; // modes kept so far (compacted in place)
+        for k in 0..K {
+            let w0 = modes[k][0] as i32;
+            if w0 == 0 {
+                break;
+            }
+            // π ← (1 − α)π − α c_T  (+ α for the owner, below); w0·α < 2^31
+            let mut weight = w0 - ((w0 * alpha + 32768) >> 16) - prune;
+            let mut owner = false;
+            if !fits {
+                let var = modes[k][1] as u32;
+                let mut d2_q8: u32 = 0;
+                for c in 0..C {
+                    let a = (x[c] as i32 - modes[k][2 + c] as i32).unsigned_abs() >> 4;
+                    d2_q8 += a * a;
+                }
+                let d2_q12 = d2_q8 << 4; // compare with thresholds in Q4 · var in Q8
+                if cum_bg < self.fx.tb_weight_q16 {
+                    if d2_q12 < self.fx.tb_q4 * var {
+                        background = true;
+                    }
+                    if PROB {
+                        best_m_q4 = best_m_q4.min(d2_q12 / var.max(1));
+                    }
+                }
+                if d2_q12 < self.fx.tg_q4 * var {
+                    fits = true;
+                    owner = true;
+                    weight += alpha;
+                    // ρ = α/π in Q16 (π ≥ α > 0 here)
+                    let rho = rho_q16(alpha as u32, weight.max(1) as u32) as i64;
+                    for c in 0..C {
+                        let mu = modes[k][2 + c] as i64;
+                        let nm = mu + ((rho * (x[c] as i64 - mu) + 32768) >> 16);
+                        modes[k][2 + c] = nm.clamp(0, 65535) as u16;
+                    }
+                    let dv = d2_q8 as i64 - var as i64;
+                    let nv = var as i64 + ((rho * dv + 32768) >> 16);
+                    modes[k][1] =
+                        nv.clamp(self.fx.var_min_q8 as i64, self.fx.var_max_q8 as i64) as u16;
+                }
+            }
+            if weight < prune.max(1) {
+                // pruned, as OpenCV: the weight fell below α·c_T (the owner never is: ≥ α)
+                pruned = true;
+                continue;
+            }
+            let weight = weight.min(65535) as u16;
+            cum_bg += weight as u32;
+            total += weight as u32;
+            if n != k {
+                modes[n] = modes[k];
+            }
+            modes[n][0] = weight;
+            if owner {
+                let mut i = n;
+                while i > 0 && modes[i - 1][0] < weight {
+                    modes.swap(i - 1, i);
+                    i -= 1;
+                }
+            }
+            n += 1;
+        }
+        if pruned {
+            for m in modes.iter_mut().skip(n) {
+                m[0] = 0;
+            }
+        }
+        if !fits {
+            // a new mode replaces the lightest when full
+            let slot = n.min(K - 1);
+            if n == K {
+                total -= modes[slot][0] as u32;
+            } else {
+                n += 1;
+            }
+            let w_new = if n == 1 {
+                65535
+            } else {
+                (alpha as u32).min(65535)
+            };
+            modes[slot][0] = w_new as u16;
+            modes[slot][1] = self.fx.var_init_q8;
+            for c in 0..C {
+                modes[slot][2 + c] = x[c] as u16;
+            }
+            let mut i = slot;
+            while i > 0 && (modes[i - 1][0] as u32) < w_new {
+                modes.swap(i - 1, i);
+                i -= 1;
+            }
+            total += w_new;
+        }
+        // renormalise to a sum of 65535: w · 65535/total. After an ordinary update the sum is
+        // short only by the pruning terms (a few LSB per mode), where the first-order scale
+        // w + w·(65535 − total)/65535 is exact to well below one LSB and needs no division.
+        if total != 65535 && total > 0 {
+            let deficit = 65535 - total as i32;
+            if deficit.unsigned_abs() <= 256 {
+                for m in modes.iter_mut().take(n) {
+                    let wv = m[0] as i32;
+                    m[0] = (wv + ((wv * deficit + 32767) >> 16)).clamp(1, 65535) as u16;
+                }
+            } else {
+                let scale = (0xFFFF_0000u32 / total) as u64;
+                for m in modes.iter_mut().take(n) {
+                    m[0] = ((m[0] as u64 * scale + 32768) >> 16).clamp(1, 65535) as u16;
+                }
+            }
+        }
+        let prob = if PROB {
+            self.lut
+                .get((best_m_q4 >> 2).min(255) as usize)
+                .copied()
+                .unwrap_or(255)
+        } else {
+            0
+        };
+        if background {
+            return (MASK_BACKGROUND, prob);
+        }
+        if self.detect_shadows && self.is_shadow::<K, C, M>(modes, n, x) {
+            return (MASK_SHADOW, prob);
+        }
+        (MASK_FOREGROUND, prob)
+    }
+
+    /// OpenCV's shadow test in YUV: the pixel is a darkening `a·μ` (chroma centred on 128) of a
+    /// background mode with τ ≤ a < 1, within T_b·σ²·a².
+    fn is_shadow<const K: usize, const C: usize, const M: usize>(
+        &self,
+        modes: &[[u16; M]; K],
+        n: usize,
+        x: &[u32; C],
+    ) -> bool {
+        let mut cum: u32 = 0;
+        let centre = |c: usize, v: i64| if c == 0 { v } else { v - (128 << 8) };
+        for m in modes.iter().take(n) {
+            if cum >= self.fx.tb_weight_q16 {
+                break;
+            }
+            cum += m[0] as u32;
+            let var = m[1] as i64;
+            let (mut xm, mut mm) = (0i64, 0i64);
+            for c in 0..C {
+                let xv = centre(c, x[c] as i64) >> 4;
+                let mv = centre(c, m[2 + c] as i64) >> 4;
+                xm += xv * mv;
+                mm += mv * mv;
+            }
+            if mm <= 0 {
+                continue;
+            }
+            let a_q8 = (xm << 8) / mm; // brightness ratio a in Q8
+            if a_q8 < self.fx.tau_q8 as i64 || a_q8 >= 256 {
+                continue;
+            }
+            let mut dist_q8 = 0i64; // |a·μ − x|² in Q8
+            for c in 0..C {
+                let xv = centre(c, x[c] as i64) >> 4;
+                let mv = centre(c, m[2 + c] as i64) >> 4;
+                let d = ((a_q8 * mv) >> 8) - xv;
+                dist_q8 += d * d;
+            }
+            // dist < T_b · σ² · a²
+            if dist_q8 < (self.fx.tb_q4 as i64 * var * a_q8 * a_q8) >> 20 {
+                return true;
+            }
+        }
+        false
+    }
+}
+
+/// `round(2^24 / (t + 0.5))` for the 9-bit mantissas t = 256..511.
+const RECIP9: [u16; 256] = {
+    let mut t = [0u16; 256];
+    let mut i = 0;
+    while i < 256 {
+        let m2 = 2 * (256 + i as u64) + 1; // 2·(t + 0.5)
+        let r = ((1u64 << 25) + m2 / 2) / m2;
+        t[i] = if r > 65535 { 65535 } else { r as u16 };
+        i += 1;
+    }
+    t
+};
+
+/// ρ = α/π in Q16 (both Q16, 0 < α ≤ π), without a division when π ≥ 256/65536: the reciprocal
+/// of π's top 9 bits comes from [`RECIP9`] (relative error below 2⁻⁹). Never above 65536.
+#[inline(always)]
+fn rho_q16(alpha_q16: u32, weight_q16: u32) -> u32 {
+    let w = weight_q16.max(1);
+    let e = 31 - w.leading_zeros(); // w ∈ [2^e, 2^(e+1))
+    let r = if e >= 8 {
+        let t = (w >> (e - 8)) as usize; // 256..=511
+        let recip = RECIP9.get(t.wrapping_sub(256)).copied().unwrap_or(256) as u32;
+        (alpha_q16.min(32768) * recip) >> e
+    } else {
+        (alpha_q16.min(65535) << 16) / w
+    };
+    r.min(65536)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::vec;
+
+    fn frame_of(w: u16, h: u16, f: impl Fn(u16, u16) -> (u8, u8, u8)) -> std::vec::Vec<u8> {
+        let mut buf = vec![0u8; 2 * w as usize * h as usize];
+        for y in 0..h {
+            for x in (0..w).step_by(2) {
+                let (y0, u, v) = f(x, y);
+                let (y1, _, _) = f(x + 1, y);
+                let i = 2 * (y as usize * w as usize + x as usize);
+                buf[i..i + 4].copy_from_slice(&[y0, u, y1, v]);
+            }
+        }
+        buf
+    }
+
+    #[test]
+    fn learns_a_static_scene_and_flags_a_new_object() {
+        let (w, h) = (16u16, 8u16);
+        let mut store = vec![0u16; HostBackground::storage_len(w, h)];
+        let mut bg = HostBackground::new(&mut store, w, h, &BackgroundParams::default()).unwrap();
+        let mut mask = vec![0u8; w as usize * h as usize];
+        let mut prob = vec![0u8; w as usize * h as usize];
+        let scene = frame_of(w, h, |x, y| ((40 + 5 * x + 3 * y) as u8, 120, 130));
+        for _ in 0..50 {
+            let f = YuyvFrame::packed(&scene, w, h).unwrap();
+            let mut m = MaskMut::new(&mut mask, w, h, w as usize).unwrap();
+            bg.update(&f, &mut m, None).unwrap();
+        }
+        assert!(mask.iter().all(|&v| v == 0), "static scene is background");
+        let (wt, var, mean) = bg.modes_at(3, 2).next().unwrap();
+        assert!(wt > 0.99 && (4.0..=15.0).contains(&var), "{wt} {var}");
+        assert!((mean[0] - 61.0).abs() < 0.01, "{mean:?}");
+        let obj = frame_of(w, h, |x, y| {
+            if (4..8).contains(&x) && (2..6).contains(&y) {
+                (220, 90, 170)
+            } else {
+                ((40 + 5 * x + 3 * y) as u8, 120, 130)
+            }
+        });
+        let f = YuyvFrame::packed(&obj, w, h).unwrap();
+        let mut m = MaskMut::new(&mut mask, w, h, w as usize).unwrap();
+        let mut p = MaskMut::new(&mut prob, w, h, w as usize).unwrap();
+        let s = bg.update(&f, &mut m, Some(&mut p)).unwrap();
+        assert_eq!(s.foreground, 16);
+        assert_eq!(mask[2 * 16 + 5], 255);
+        assert_eq!(prob[2 * 16 + 5], 255);
+        assert!(
+            prob[0] < 128,
+            "background pixel has low foreground probability"
+        );
+    }
+
+    #[test]
+    fn weights_stay_sorted_and_normalised() {
+        let (w, h) = (2u16, 1u16);
+        let mut store = vec![0u16; HostBackground::storage_len(w, h)];
+        let mut bg = HostBackground::new(&mut store, w, h, &BackgroundParams::default()).unwrap();
+        let mut mask = [0u8; 2];
+        for i in 0..400u32 {
+            let luma = [30u8, 90, 150, 210][(i % 7 % 4) as usize];
+            let fr = [luma, 128, luma, 128];
+            let f = YuyvFrame::packed(&fr, w, h).unwrap();
+            let mut m = MaskMut::new(&mut mask, w, h, 2).unwrap();
+            bg.update(&f, &mut m, None).unwrap();
+            let ws: std::vec::Vec<f32> = bg.modes_at(0, 0).map(|m| m.0).collect();
+            assert!(ws.windows(2).all(|p| p[0] >= p[1]), "{ws:?}");
+            let s: f32 = ws.iter().sum();
+            assert!((s - 1.0).abs() < 1e-3, "sum {s}");
+            assert!(ws.len() <= 5);
+        }
+    }
+
+    #[test]
+    fn rho_table_is_within_its_bound() {
+        for alpha in [1u32, 7, 131, 655, 4096, 32768] {
+            for w in (alpha..=65535 + alpha).step_by(37) {
+                let exact = (alpha as f64 * 65536.0 / w as f64).min(65536.0);
+                let got = rho_q16(alpha, w) as f64;
+                assert!(
+                    (got - exact).abs() <= exact / 512.0 + 1.0,
+                    "α {alpha} π {w}: {got} vs {exact}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn bad_sizes_and_parameters_are_errors() {
+        let mut store = vec![0u16; 10];
+        assert!(matches!(
+            BoardBackground::new(&mut store, 4, 4, &BackgroundParams::default()),
+            Err(BackgroundError::StorageTooSmall { needed: 96, .. })
+        ));
+        let mut store = vec![0u16; BoardBackground::storage_len(4, 4)];
+        let mut p = BackgroundParams {
+            var_min: 80.0,
+            ..Default::default()
+        };
+        assert_eq!(
+            BoardBackground::new(&mut store, 4, 4, &p).err(),
+            Some(BackgroundError::BadParameter("var_max"))
+        );
+        p = BackgroundParams {
+            learning_rate: Some(f32::NAN),
+            ..Default::default()
+        };
+        assert_eq!(
+            BoardBackground::new(&mut store, 4, 4, &p).err(),
+            Some(BackgroundError::BadParameter("learning_rate"))
+        );
+        let mut bg = BoardBackground::new(&mut store, 4, 4, &BackgroundParams::default()).unwrap();
+        let fr = [0u8; 2 * 4 * 2];
+        let f = YuyvFrame::packed(&fr, 4, 2).unwrap();
+        let mut mask = [0u8; 16];
+        let mut m = MaskMut::new(&mut mask, 4, 4, 4).unwrap();
+        assert!(matches!(
+            bg.update(&f, &mut m, None),
+            Err(BackgroundError::SizeMismatch(_))
+        ));
+    }
+
+    #[test]
+    fn all_foreground_and_empty_frames_are_defined() {
+        let (w, h) = (4u16, 2u16);
+        let mut store = vec![0u16; BoardBackground::storage_len(w, h)];
+        let mut bg = BoardBackground::new(&mut store, w, h, &BackgroundParams::default()).unwrap();
+        let mut mask = [0u8; 8];
+        // first frame: everything is new, hence foreground; then a constant frame is learnt
+        for (i, luma) in [0u8, 255, 255, 255].into_iter().enumerate() {
+            let fr = [luma; 16];
+            let f = YuyvFrame::packed(&fr, w, h).unwrap();
+            let mut m = MaskMut::new(&mut mask, w, h, 4).unwrap();
+            let s = bg.update(&f, &mut m, None).unwrap();
+            if i == 1 {
+                assert_eq!(s.foreground, 8);
+            }
+        }
+        assert!(mask.iter().all(|&v| v == 0));
+    }
+
+    #[test]
+    fn shadows_are_marked_when_asked() {
+        let (w, h) = (4u16, 2u16);
+        let p = BackgroundParams {
+            detect_shadows: true,
+            ..Default::default()
+        };
+        let mut store = vec![0u16; HostBackground::storage_len(w, h)];
+        let mut bg = HostBackground::new(&mut store, w, h, &p).unwrap();
+        let mut mask = [0u8; 8];
+        let lit = [
+            160u8, 150, 160, 100, 160, 150, 160, 100, 160, 150, 160, 100, 160, 150, 160, 100,
+        ];
+        for _ in 0..30 {
+            let f = YuyvFrame::packed(&lit, w, h).unwrap();
+            let mut m = MaskMut::new(&mut mask, w, h, 4).unwrap();
+            bg.update(&f, &mut m, None).unwrap();
+        }
+        // darken by 0.7, chroma towards 128 by the same factor
+        let d = |v: u8, c: bool| {
+            if c {
+                (128.0 + (v as f32 - 128.0) * 0.7) as u8
+            } else {
+                (v as f32 * 0.7) as u8
+            }
+        };
+        let dark: std::vec::Vec<u8> = lit
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| d(v, i % 2 == 1))
+            .collect();
+        let f = YuyvFrame::packed(&dark, w, h).unwrap();
+        let mut m = MaskMut::new(&mut mask, w, h, 4).unwrap();
+        let s = bg.update(&f, &mut m, None).unwrap();
+        assert_eq!((s.shadow, s.foreground), (8, 0), "{mask:?}");
+    }
+}
