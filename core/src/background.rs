@@ -480,112 +480,104 @@ impl Kernel<'_> {
     }
 
     /// One pixel: update its modes in place, return (mask value, foreground probability).
+    ///
+    /// The modes are sorted by weight and the decay `π ← π − απ − αc_T` keeps that order, so
+    /// only the owner (which gains α) can move up, and the pruned modes are a suffix: no
+    /// compaction is needed.
     #[inline(always)]
     fn pixel<const K: usize, const C: usize, const M: usize, const PROB: bool>(
         &self,
         modes: &mut [[u16; M]; K],
         x: &[u32; C],
     ) -> (u8, u8) {
-        let alpha = self.alpha_q16 as i32;
-        let prune = self.prune_q16 as i32;
-        let mut total: u32 = 0; // weight sum of the modes kept, Q16
-        let mut cum_bg: u32 = 0; // updated weight of the modes before the current one, Q16
-        let mut fits = false;
+        let alpha = self.alpha_q16;
+        let prune = self.prune_q16;
+        let decay = |w: u32| w - ((w * alpha + 32768) >> 16);
+        // pass 1: the owner (first mode within T_g), the background test over the modes before
+        // it (cumulative updated weight below 1 − c_f), and the number of modes in use
+        let mut owner = K;
         let mut background = false;
-        let mut pruned = false;
+        let mut cum: u32 = 0;
         let mut best_m_q4 = u32::MAX;
-        let mut n = 0usize; // modes kept so far (compacted in place)
+        let mut n = K;
+        let mut d2_owner: u32 = 0;
         for k in 0..K {
-            let w0 = modes[k][0] as i32;
-            if w0 == 0 {
+            let w = modes[k][0] as u32;
+            if w == 0 {
+                n = k;
                 break;
             }
-            // π ← (1 − α)π − α c_T  (+ α for the owner, below); w0·α < 2^31
-            let mut weight = w0 - ((w0 * alpha + 32768) >> 16) - prune;
-            let mut owner = false;
-            if !fits {
+            if owner == K {
                 let var = modes[k][1] as u32;
                 let mut d2_q8: u32 = 0;
                 for c in 0..C {
                     let a = (x[c] as i32 - modes[k][2 + c] as i32).unsigned_abs() >> 4;
                     d2_q8 += a * a;
                 }
-                let d2_q12 = d2_q8 << 4; // compare with thresholds in Q4 · var in Q8
-                if cum_bg < self.fx.tb_weight_q16 {
-                    if d2_q12 < self.fx.tb_q4 * var {
-                        background = true;
-                    }
+                let d2_q12 = d2_q8 << 4;
+                if cum < self.fx.tb_weight_q16 {
+                    background |= d2_q12 < self.fx.tb_q4 * var;
                     if PROB {
                         best_m_q4 = best_m_q4.min(d2_q12 / var.max(1));
                     }
                 }
                 if d2_q12 < self.fx.tg_q4 * var {
-                    fits = true;
-                    owner = true;
-                    weight += alpha;
-                    // ρ = α/π in Q16 (π ≥ α > 0 here)
-                    let rho = rho_q16(alpha as u32, weight.max(1) as u32) as i64;
-                    for c in 0..C {
-                        let mu = modes[k][2 + c] as i64;
-                        let nm = mu + ((rho * (x[c] as i64 - mu) + 32768) >> 16);
-                        modes[k][2 + c] = nm.clamp(0, 65535) as u16;
-                    }
-                    let dv = d2_q8 as i64 - var as i64;
-                    let nv = var as i64 + ((rho * dv + 32768) >> 16);
-                    modes[k][1] =
-                        nv.clamp(self.fx.var_min_q8 as i64, self.fx.var_max_q8 as i64) as u16;
+                    owner = k;
+                    d2_owner = d2_q8;
                 }
-            }
-            if weight < prune.max(1) {
-                // pruned, as OpenCV: the weight fell below α·c_T (the owner never is: ≥ α)
-                pruned = true;
-                continue;
-            }
-            let weight = weight.min(65535) as u16;
-            cum_bg += weight as u32;
-            total += weight as u32;
-            if n != k {
-                modes[n] = modes[k];
-            }
-            modes[n][0] = weight;
-            if owner {
-                let mut i = n;
-                while i > 0 && modes[i - 1][0] < weight {
-                    modes.swap(i - 1, i);
-                    i -= 1;
-                }
-            }
-            n += 1;
-        }
-        if pruned {
-            for m in modes.iter_mut().skip(n) {
-                m[0] = 0;
+                cum += (decay(w) + if owner == k { alpha } else { 0 }).saturating_sub(prune);
             }
         }
-        if !fits {
-            // a new mode replaces the lightest when full
-            let slot = n.min(K - 1);
+        // pass 2: weights; the owner also moves its mean and variance
+        let mut total: u32 = 0;
+        for (k, m) in modes.iter_mut().enumerate().take(n) {
+            let mut w = decay(m[0] as u32).saturating_sub(prune);
+            if k == owner {
+                w += alpha;
+                let rho = rho_q16(alpha, w) as i64;
+                for c in 0..C {
+                    let mu = m[2 + c] as i64;
+                    // |ρ(x − μ)| ≤ |x − μ|: the mean stays between μ and x, inside u16
+                    m[2 + c] = (mu + ((rho * (x[c] as i64 - mu) + 32768) >> 16)) as u16;
+                }
+                let var = m[1] as i64;
+                let nv = var + ((rho * (d2_owner as i64 - var) + 32768) >> 16);
+                m[1] = nv
+                    .max(self.fx.var_min_q8 as i64)
+                    .min(self.fx.var_max_q8 as i64) as u16;
+            }
+            let w = w.min(65535);
+            m[0] = w as u16;
+            total += w;
+        }
+        // prune the suffix of modes whose weight fell below α·c_T (never the owner: ≥ α)
+        while n > 0 && n - 1 != owner && (modes[n - 1][0] as u32) < prune.max(1) {
+            total -= modes[n - 1][0] as u32;
+            modes[n - 1][0] = 0;
+            n -= 1;
+        }
+        let mut top = owner;
+        if owner == K {
+            // no owner: a new mode replaces the lightest when all are used
+            let slot = if n == K { K - 1 } else { n };
             if n == K {
                 total -= modes[slot][0] as u32;
             } else {
                 n += 1;
             }
-            let w_new = if n == 1 {
-                65535
-            } else {
-                (alpha as u32).min(65535)
-            };
+            let w_new = if n == 1 { 65535 } else { alpha.min(65535) };
             modes[slot][0] = w_new as u16;
             modes[slot][1] = self.fx.var_init_q8;
             for c in 0..C {
                 modes[slot][2 + c] = x[c] as u16;
             }
-            let mut i = slot;
-            while i > 0 && (modes[i - 1][0] as u32) < w_new {
-                modes.swap(i - 1, i);
-                i -= 1;
-            }
             total += w_new;
+            top = slot;
+        }
+        // the owner (or the new mode) bubbles up to keep the modes sorted
+        while top > 0 && top < K && modes[top - 1][0] < modes[top][0] {
+            modes.swap(top - 1, top);
+            top -= 1;
         }
         // renormalise to a sum of 65535: w · 65535/total. After an ordinary update the sum is
         // short only by the pruning terms (a few LSB per mode), where the first-order scale
@@ -595,12 +587,12 @@ impl Kernel<'_> {
             if deficit.unsigned_abs() <= 256 {
                 for m in modes.iter_mut().take(n) {
                     let wv = m[0] as i32;
-                    m[0] = (wv + ((wv * deficit + 32767) >> 16)).clamp(1, 65535) as u16;
+                    m[0] = (wv + ((wv * deficit + 32767) >> 16)).max(1).min(65535) as u16;
                 }
             } else {
                 let scale = (0xFFFF_0000u32 / total) as u64;
                 for m in modes.iter_mut().take(n) {
-                    m[0] = ((m[0] as u64 * scale + 32768) >> 16).clamp(1, 65535) as u16;
+                    m[0] = ((m[0] as u64 * scale + 32768) >> 16).max(1).min(65535) as u16;
                 }
             }
         }

@@ -12,6 +12,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
 pub mod background_cmd;
+pub mod bench_cmd;
 pub mod color;
 pub mod data;
 pub mod frames;

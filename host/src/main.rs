@@ -18,6 +18,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Benchmarks against peers, measured in the same run.
+    Bench {
+        #[command(subcommand)]
+        action: BenchAction,
+    },
     /// The skin-colour model.
     Skin {
         #[command(subcommand)]
@@ -134,6 +139,49 @@ enum SkinAction {
 }
 
 #[derive(Subcommand)]
+enum BenchAction {
+    /// Connected-component labelling + moments beside OpenCV's connectedComponentsWithStats.
+    Blobs {
+        /// Folder of binary masks (PNG; 255 = set), e.g. CDnet ground truth.
+        #[arg(long)]
+        masks: PathBuf,
+        /// Masks to use.
+        #[arg(long, default_value_t = 1000)]
+        frames: usize,
+        /// Runs per side (the fastest counts).
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        /// Python with cv2 and numpy.
+        #[arg(long, default_value = "python3")]
+        python: String,
+    },
+    /// gesticam's background update beside OpenCV MOG2 (pip opencv-python-headless), one thread.
+    Background {
+        /// Folder of input frames (CDnet layout).
+        #[arg(long)]
+        input: PathBuf,
+        /// Folder of ground truth (gtNNNNNN.png).
+        #[arg(long)]
+        groundtruth: PathBuf,
+        /// Frames to run.
+        #[arg(long, default_value_t = 1000)]
+        frames: usize,
+        /// Frames scored.
+        #[arg(long, default_value = "470:1000")]
+        range: String,
+        /// Runs per side (the fastest counts).
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        /// Python with cv2 and numpy.
+        #[arg(long, default_value = "python3")]
+        python: String,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Subcommand)]
 enum VectorsAction {
     /// Regenerates the vector file (inputs from a fixed seed, outputs from this host build).
     Generate {
@@ -152,6 +200,60 @@ enum VectorsAction {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Bench { action } => match action {
+            BenchAction::Blobs {
+                masks,
+                frames,
+                repeat,
+                python,
+            } => {
+                let (ns, comps, cv_ns, cv_comps, ver) =
+                    gesticam_host::bench_cmd::blobs(&masks, frames, repeat, &python)?;
+                println!("gesticam labelling + moments: {ns:.2} ns/pixel ({comps} components)");
+                println!(
+                    "OpenCV {ver} connectedComponentsWithStats: {cv_ns:.2} ns/pixel ({cv_comps} components)"
+                );
+                println!("ratio OpenCV/gesticam: {:.2}", cv_ns / ns);
+            }
+            BenchAction::Background {
+                input,
+                groundtruth,
+                frames,
+                range,
+                repeat,
+                python,
+                json,
+            } => {
+                let range = background_cmd::parse_range(&range)?;
+                let sides = gesticam_host::bench_cmd::background(
+                    &input,
+                    &groundtruth,
+                    frames,
+                    range,
+                    repeat,
+                    &python,
+                )?;
+                if json {
+                    println!("{}", serde_json::to_string(&sides)?);
+                } else {
+                    let peer = sides
+                        .iter()
+                        .find(|s| s.name.starts_with("OpenCV"))
+                        .map(|s| s.update_ns_per_pixel);
+                    println!(
+                        "{:<22} {:>6} {:>14} {:>9} {:>10}",
+                        "model", "B/px", "update ns/px", "F", "speed-up"
+                    );
+                    for s in &sides {
+                        let ratio = peer.map_or(f64::NAN, |p| p / s.update_ns_per_pixel);
+                        println!(
+                            "{:<22} {:>6} {:>14.2} {:>9.3} {:>9.2}x",
+                            s.name, s.bytes_per_pixel, s.update_ns_per_pixel, s.f_measure, ratio
+                        );
+                    }
+                }
+            }
+        },
         Command::Skin { action } => match action {
             SkinAction::Train {
                 table,

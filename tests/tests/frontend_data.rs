@@ -1,0 +1,160 @@
+//! The image front end on real data: CDnet highway (background), the UCI skin table (skin), and
+//! CDnet ground-truth masks (blobs, against an independent flood fill).
+
+use gesticam_core::background::BackgroundParams;
+use gesticam_core::blobs::{self, BlobParams, Blobs};
+use gesticam_core::image::{LabelMapMut, Mask};
+use gesticam_host::background_cmd::{ModelKind, eval};
+use gesticam_host::{data, skin_cmd};
+
+/// OpenCV MOG2's F-measure with its defaults on frames 470–1000 (shared/README.md).
+const MOG2_F: f64 = 0.670;
+
+#[test]
+fn background_beats_mog2_on_cdnet_highway() {
+    let Some(dir) = data::find("background/cdnet-highway", "background_beats_mog2").unwrap() else {
+        return;
+    };
+    for kind in [ModelKind::Host, ModelKind::Board] {
+        let r = eval(
+            &dir.join("input"),
+            &dir.join("groundtruth"),
+            (470, 1000),
+            kind,
+            BackgroundParams::default(),
+            true,
+        )
+        .unwrap();
+        println!(
+            "{kind:?}: precision {:.3} recall {:.3} F {:.3}",
+            r.precision, r.recall, r.f_measure
+        );
+        assert!(
+            r.f_measure >= MOG2_F,
+            "{kind:?}: F {} below MOG2's {MOG2_F}",
+            r.f_measure
+        );
+    }
+}
+
+#[test]
+fn skin_block_cross_validation_f1() {
+    let Some(table) = data::find("skin/uci-skin-nonskin-dev.txt", "skin_block_cv").unwrap() else {
+        return;
+    };
+    let samples = skin_cmd::load_table(&table).unwrap();
+    assert_eq!(samples.len(), 122_529);
+    let (folds, pooled) = skin_cmd::cross_validate(&samples, 5, 0.5).unwrap();
+    println!(
+        "pooled F1 {:.4}, folds {:?}",
+        pooled.f1,
+        folds.iter().map(|f| f.f1).collect::<Vec<_>>()
+    );
+    assert!(pooled.f1 >= 0.96, "pooled F1 {}", pooled.f1);
+}
+
+/// Components by breadth-first flood fill (8-connected): an independent reference.
+fn flood_components(m: &[u8], w: usize, h: usize) -> Vec<u32> {
+    let mut seen = vec![false; m.len()];
+    let mut areas = Vec::new();
+    let mut queue = std::collections::VecDeque::new();
+    for start in 0..m.len() {
+        if m[start] == 0 || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        queue.push_back(start);
+        let mut area = 0;
+        while let Some(i) = queue.pop_front() {
+            area += 1;
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                        continue;
+                    }
+                    let j = ny as usize * w + nx as usize;
+                    if m[j] != 0 && !seen[j] {
+                        seen[j] = true;
+                        queue.push_back(j);
+                    }
+                }
+            }
+        }
+        areas.push(area);
+    }
+    areas.sort_unstable();
+    areas
+}
+
+#[test]
+fn blobs_match_a_flood_fill_on_cdnet_masks() {
+    let Some(dir) = data::find(
+        "background/cdnet-highway/groundtruth",
+        "blobs_match_flood_fill",
+    )
+    .unwrap() else {
+        return;
+    };
+    let mut checked = 0;
+    for n in (470..=1000).step_by(25) {
+        let img = image::open(dir.join(format!("gt{n:06}.png")))
+            .unwrap()
+            .to_luma8();
+        let (w, h) = img.dimensions();
+        let m: Vec<u8> = img
+            .as_raw()
+            .iter()
+            .map(|&v| if v == 255 { 255 } else { 0 })
+            .collect();
+        let (wu, hu) = (w as u16, h as u16);
+        let mut labels = vec![0u16; m.len()];
+        let mut parent = vec![0u16; blobs::scratch_len(wu, hu)];
+        let mut area = vec![0u32; blobs::scratch_len(wu, hu)];
+        let mut out = Blobs::<64>::default();
+        let mut l = LabelMapMut::new(&mut labels, wu, hu, w as usize).unwrap();
+        let p = BlobParams {
+            t_low: 1,
+            t_high: 1,
+            min_area: 1,
+        };
+        blobs::label(
+            &Mask::new(&m, wu, hu, w as usize).unwrap(),
+            &p,
+            &mut l,
+            &mut parent,
+            &mut area,
+            &mut out,
+        )
+        .unwrap();
+        let mut ours: Vec<u32> = out.list.iter().map(|b| b.area).collect();
+        ours.sort_unstable();
+        assert_eq!(out.dropped, 0);
+        assert_eq!(
+            ours,
+            flood_components(&m, w as usize, h as usize),
+            "frame {n}"
+        );
+        // every labelled pixel is set, every set pixel labelled
+        assert!(labels.iter().zip(&m).all(|(&l, &v)| (l != 0) == (v != 0)));
+        checked += 1;
+    }
+    assert!(checked >= 20);
+}
+
+#[test]
+fn truncated_and_missing_images_name_the_file() {
+    let dir = std::env::temp_dir().join(format!("gesticam-bad-img-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("in000001.jpg");
+    std::fs::write(&p, b"\xff\xd8\xff\xe0 not really a jpeg").unwrap();
+    let e = format!("{:#}", gesticam_host::frames::load_image(&p).unwrap_err());
+    assert!(e.contains("in000001.jpg"), "{e}");
+    let e = format!(
+        "{:#}",
+        gesticam_host::frames::load_input(&dir.join("nope")).unwrap_err()
+    );
+    assert!(e.contains("nope"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
