@@ -485,6 +485,7 @@ impl Kernel<'_> {
     /// only the owner (which gains α) can move up, and the pruned modes are a suffix: no
     /// compaction is needed.
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // k indexes modes and is compared with the owner
     fn pixel<const K: usize, const C: usize, const M: usize, const PROB: bool>(
         &self,
         modes: &mut [[u16; M]; K],
@@ -587,12 +588,12 @@ impl Kernel<'_> {
             if deficit.unsigned_abs() <= 256 {
                 for m in modes.iter_mut().take(n) {
                     let wv = m[0] as i32;
-                    m[0] = (wv + ((wv * deficit + 32767) >> 16)).max(1).min(65535) as u16;
+                    m[0] = (wv + ((wv * deficit + 32767) >> 16)).clamp(1, 65535) as u16;
                 }
             } else {
                 let scale = (0xFFFF_0000u32 / total) as u64;
                 for m in modes.iter_mut().take(n) {
-                    m[0] = ((m[0] as u64 * scale + 32768) >> 16).max(1).min(65535) as u16;
+                    m[0] = ((m[0] as u64 * scale + 32768) >> 16).clamp(1, 65535) as u16;
                 }
             }
         }
