@@ -376,13 +376,7 @@ impl<'a, const K: usize, const C: usize> BackgroundModel<'a, K, C> {
         }
         let alpha = self.alpha_q16();
         self.frames = self.frames.saturating_add(1);
-        let k = Kernel {
-            fx: self.fx,
-            alpha_q16: alpha,
-            prune_q16: ((alpha as u64 * self.fx.ct_q16 as u64 + 32768) >> 16) as u32,
-            detect_shadows: self.detect_shadows,
-            lut: &self.prob_lut,
-        };
+        let k = Kernel::new(self.fx, alpha, self.detect_shadows, &self.prob_lut);
         // C is 1 or 3 (checked at compile time): mode arrays of 3 or 5 u16.
         Ok(match C {
             1 => k.frame::<K, 1, 3>(self.modes, self.width, frame, mask, prob),
@@ -410,6 +404,52 @@ struct Kernel<'l> {
     prune_q16: u32,
     detect_shadows: bool,
     lut: &'l [u8; 256],
+    /// The lone mode of weight 65535 that owns its pixel: its ρ and its weight after the update
+    /// and renormalisation — the same for every such pixel of a frame, so computed once.
+    single_rho: i64,
+    single_weight: u16,
+}
+
+/// The owner's weight after decay, pruning and its gain α (before the 65535 cap).
+#[inline(always)]
+fn owner_weight(w: u32, alpha: u32, prune: u32) -> u32 {
+    (w - ((w * alpha + 32768) >> 16)).saturating_sub(prune) + alpha
+}
+
+/// One weight of a pixel whose modes sum to `total`, renormalised to a sum of 65535. After an
+/// ordinary update the sum is short only by the pruning terms (a few LSB per mode), where the
+/// first-order scale `w + w·(65535 − total)/65535` is exact to well below one LSB and needs no
+/// division.
+#[inline(always)]
+fn renormalised(w: u16, total: u32) -> u16 {
+    if total == 65535 || total == 0 {
+        return w;
+    }
+    let deficit = 65535 - total as i32;
+    if deficit.unsigned_abs() <= 256 {
+        let wv = w as i32;
+        (wv + ((wv * deficit + 32767) >> 16)).clamp(1, 65535) as u16
+    } else {
+        let scale = (0xFFFF_0000u32 / total) as u64;
+        ((w as u64 * scale + 32768) >> 16).clamp(1, 65535) as u16
+    }
+}
+
+impl<'l> Kernel<'l> {
+    fn new(fx: Fixed, alpha_q16: u32, detect_shadows: bool, lut: &'l [u8; 256]) -> Self {
+        let prune_q16 = ((alpha_q16 as u64 * fx.ct_q16 as u64 + 32768) >> 16) as u32;
+        let w = owner_weight(65535, alpha_q16, prune_q16);
+        let capped = w.min(65535);
+        Kernel {
+            fx,
+            alpha_q16,
+            prune_q16,
+            detect_shadows,
+            lut,
+            single_rho: rho_q16(alpha_q16, w) as i64,
+            single_weight: renormalised(capped as u16, capped),
+        }
+    }
 }
 
 impl Kernel<'_> {
@@ -493,6 +533,49 @@ impl Kernel<'_> {
     ) -> (u8, u8) {
         let alpha = self.alpha_q16;
         let prune = self.prune_q16;
+        // Fast path, bit-identical to the general one below: a pixel with one mode of weight
+        // 65535 that owns it (most pixels of a static scene). Its weight after the update is
+        // the frame's constant `single_weight`, its ρ the frame's `single_rho`.
+        if modes[0][0] == 65535 && (K == 1 || modes.get(1).is_some_and(|m| m[0] == 0)) {
+            let m = &mut modes[0];
+            let var = m[1] as u32;
+            let mut d2_q8: u32 = 0;
+            for c in 0..C {
+                let a = (x[c] as i32 - m[2 + c] as i32).unsigned_abs() >> 4;
+                d2_q8 += a * a;
+            }
+            let d2_q12 = d2_q8 << 4;
+            if d2_q12 < self.fx.tg_q4 * var {
+                let background = d2_q12 < self.fx.tb_q4 * var;
+                let rho = self.single_rho;
+                for c in 0..C {
+                    let mu = m[2 + c] as i64;
+                    m[2 + c] = (mu + ((rho * (x[c] as i64 - mu) + 32768) >> 16)) as u16;
+                }
+                let v = var as i64;
+                let nv = v + ((rho * (d2_q8 as i64 - v) + 32768) >> 16);
+                m[1] = nv
+                    .max(self.fx.var_min_q8 as i64)
+                    .min(self.fx.var_max_q8 as i64) as u16;
+                m[0] = self.single_weight;
+                let prob = if PROB {
+                    let m_q4 = d2_q12 / var.max(1);
+                    self.lut
+                        .get((m_q4 >> 2).min(255) as usize)
+                        .copied()
+                        .unwrap_or(255)
+                } else {
+                    0
+                };
+                if background {
+                    return (MASK_BACKGROUND, prob);
+                }
+                if self.detect_shadows && self.is_shadow::<K, C, M>(modes, 1, x) {
+                    return (MASK_SHADOW, prob);
+                }
+                return (MASK_FOREGROUND, prob);
+            }
+        }
         let decay = |w: u32| w - ((w * alpha + 32768) >> 16);
         // pass 1: the owner (first mode within T_g), the background test over the modes before
         // it (cumulative updated weight below 1 − c_f), and the number of modes in use
@@ -534,7 +617,7 @@ impl Kernel<'_> {
         for (k, m) in modes.iter_mut().enumerate().take(n) {
             let mut w = decay(m[0] as u32).saturating_sub(prune);
             if k == owner {
-                w += alpha;
+                w = owner_weight(m[0] as u32, alpha, prune);
                 let rho = rho_q16(alpha, w) as i64;
                 for c in 0..C {
                     let mu = m[2 + c] as i64;
@@ -584,17 +667,8 @@ impl Kernel<'_> {
         // short only by the pruning terms (a few LSB per mode), where the first-order scale
         // w + w·(65535 − total)/65535 is exact to well below one LSB and needs no division.
         if total != 65535 && total > 0 {
-            let deficit = 65535 - total as i32;
-            if deficit.unsigned_abs() <= 256 {
-                for m in modes.iter_mut().take(n) {
-                    let wv = m[0] as i32;
-                    m[0] = (wv + ((wv * deficit + 32767) >> 16)).clamp(1, 65535) as u16;
-                }
-            } else {
-                let scale = (0xFFFF_0000u32 / total) as u64;
-                for m in modes.iter_mut().take(n) {
-                    m[0] = ((m[0] as u64 * scale + 32768) >> 16).clamp(1, 65535) as u16;
-                }
+            for m in modes.iter_mut().take(n) {
+                m[0] = renormalised(m[0], total);
             }
         }
         let prob = if PROB {
