@@ -512,8 +512,11 @@ impl Kernel<'_> {
                     out[0] = p0;
                     out[1] = p1;
                 }
-                stats.foreground += (l0 == MASK_FOREGROUND) as u32 + (l1 == MASK_FOREGROUND) as u32;
-                stats.shadow += (l0 == MASK_SHADOW) as u32 + (l1 == MASK_SHADOW) as u32;
+            }
+            // counted per row afterwards: a vectorisable pass instead of work per pixel
+            stats.foreground += dst.iter().filter(|&&l| l == MASK_FOREGROUND).count() as u32;
+            if self.detect_shadows {
+                stats.shadow += dst.iter().filter(|&&l| l == MASK_SHADOW).count() as u32;
             }
         }
         stats

@@ -36,10 +36,15 @@ fn main() {
     let dir = std::env::args().nth(1).expect("input folder");
     let host = std::env::args().nth(2).as_deref() != Some("board");
     let files = gesticam_host::frames::image_files(std::path::Path::new(&dir)).unwrap();
-    let frames: Vec<_> = files[..120]
+    let mut frames: Vec<_> = files[..120]
         .iter()
         .map(|p| gesticam_host::frames::load_image(p).unwrap())
         .collect();
+    if std::env::args().nth(3).as_deref() == Some("static") {
+        // the first frame again and again: every pixel settles to one mode (the fast path)
+        let first = frames[0].clone();
+        frames.iter_mut().for_each(|f| *f = first.clone());
+    }
     let (w, h) = (frames[0].width, frames[0].height);
     let len = if host {
         HostBackground::storage_len(w, h)

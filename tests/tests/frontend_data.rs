@@ -158,3 +158,43 @@ fn truncated_and_missing_images_name_the_file() {
     assert!(e.contains("nope"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn skin_trains_from_marked_images() {
+    let dir = std::env::temp_dir().join(format!("gesticam-marked-{}", std::process::id()));
+    let (imgs, masks) = (dir.join("images"), dir.join("masks"));
+    std::fs::create_dir_all(&imgs).unwrap();
+    std::fs::create_dir_all(&masks).unwrap();
+    // left half skin-coloured and marked skin, right half grey and marked non-skin, a band unmarked
+    let img = image::RgbImage::from_fn(8, 4, |x, _| {
+        if x < 4 {
+            image::Rgb([224, 172, 140])
+        } else {
+            image::Rgb([90, 90, 90])
+        }
+    });
+    let mask = image::GrayImage::from_fn(8, 4, |x, y| {
+        image::Luma([if y == 3 {
+            128
+        } else if x < 4 {
+            255
+        } else {
+            0
+        }])
+    });
+    img.save(imgs.join("a.png")).unwrap();
+    mask.save(masks.join("a.png")).unwrap();
+    let samples = skin_cmd::load_marked(&imgs, &masks).unwrap();
+    assert_eq!(samples.len(), 24, "the unmarked row is skipped");
+    let m = skin_cmd::train(&samples);
+    let (_, u, v) = gesticam_host::color::rgb_to_yuv(224, 172, 140);
+    assert_eq!(m.probability(u, v), 1.0);
+    assert_eq!(m.probability(128, 128), 0.0);
+    // a mask with a value that is not 0/128/255 is an error naming the file
+    image::GrayImage::from_pixel(8, 4, image::Luma([7]))
+        .save(masks.join("a.png"))
+        .unwrap();
+    let e = format!("{:#}", skin_cmd::load_marked(&imgs, &masks).unwrap_err());
+    assert!(e.contains("a.png") && e.contains("value 7"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
