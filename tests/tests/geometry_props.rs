@@ -4,6 +4,7 @@ use gesticam_core::camera::{Camera, Distortion, Extrinsics, Intrinsics};
 use gesticam_core::kinematics::{self, ArmAngles, ArmLengths, JointLimits};
 use gesticam_core::math::{Mat3, Vec3};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use std::f32::consts::{FRAC_PI_2, PI};
 
 fn bouguet_left() -> Intrinsics {
@@ -54,7 +55,7 @@ const JOINT_RANGE: JointLimits = JointLimits {
 };
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+    #![proptest_config(ProptestConfig { rng_seed: RngSeed::Fixed(0x6765_7374), ..ProptestConfig::with_cases(2000) })]
 
     /// FK, swivel of the FK elbow, IK, FK again: the same elbow and wrist, within 1e-4 of the
     /// limb length, over the joint range.
