@@ -71,8 +71,13 @@ impl fmt::Display for ImageError {
 
 impl core::error::Error for ImageError {}
 
+/// `stride·(height − 1) + row`, or `usize::MAX` when that overflows (no buffer is that long,
+/// so the length check then fails as it should).
 fn needed(stride: usize, height: u16, row: usize) -> usize {
-    stride * (height as usize - 1) + row
+    stride
+        .checked_mul(height as usize - 1)
+        .and_then(|n| n.checked_add(row))
+        .unwrap_or(usize::MAX)
 }
 
 /// A YUYV 4:2:2 frame borrowed from the caller.
@@ -342,6 +347,11 @@ mod tests {
         assert_eq!(p.as_plane().get(3, 0), None);
         assert_eq!(buf[3], 0, "padding is not written");
         assert!(Plane::new(&buf[..10], 3, 3, 4).is_err());
+        assert!(matches!(
+            Plane::new(&buf, 3, 3, usize::MAX),
+            Err(ImageError::BufferTooSmall { .. })
+        ));
+        assert!(YuyvFrame::new(&[0u8; 8], 4, 2, usize::MAX / 2 + 7).is_err());
         assert!(Plane::new(&buf[..11], 3, 3, 4).is_ok());
     }
 }
