@@ -131,6 +131,41 @@ impl Ellipse {
     }
 }
 
+/// Raw moments of a pixel set: count, Σx, Σy, Σx², Σy², Σxy (64-bit: no overflow for any
+/// 16-bit image).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Moments {
+    /// Pixels.
+    pub n: u32,
+    /// Σx.
+    pub sx: u64,
+    /// Σy.
+    pub sy: u64,
+    /// Σx².
+    pub sxx: u64,
+    /// Σy².
+    pub syy: u64,
+    /// Σxy.
+    pub sxy: u64,
+}
+
+impl Moments {
+    /// Adds pixel `(x, y)`.
+    #[inline(always)]
+    pub fn add(&mut self, x: u64, y: u64) {
+        self.n += 1;
+        self.sx += x;
+        self.sy += y;
+        self.sxx += x * x;
+        self.syy += y * y;
+        self.sxy += x * y;
+    }
+    /// The centroid and covariance (a set of no pixels gives the origin and zero covariance).
+    pub fn ellipse(&self) -> Ellipse {
+        Ellipse::from_sums(self.n, self.sx, self.sy, self.sxx, self.syy, self.sxy)
+    }
+}
+
 /// One connected component.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -315,25 +350,8 @@ pub fn label<const N: usize>(
     }
 
     // pass 2: final labels and moments
-    #[derive(Clone, Copy)]
-    struct Acc {
-        n: u32,
-        sx: u64,
-        sy: u64,
-        sxx: u64,
-        syy: u64,
-        sxy: u64,
-        bbox: [u16; 4],
-    }
-    let mut acc = [Acc {
-        n: 0,
-        sx: 0,
-        sy: 0,
-        sxx: 0,
-        syy: 0,
-        sxy: 0,
-        bbox: [u16::MAX, u16::MAX, 0, 0],
-    }; N];
+    let mut acc = [Moments::default(); N];
+    let mut bbox = [[u16::MAX, u16::MAX, 0u16, 0u16]; N];
     for y in 0..h {
         let Some(row) = labels.row_mut(y) else { break };
         for (x, l) in row.iter_mut().enumerate() {
@@ -346,29 +364,26 @@ pub fn label<const N: usize>(
             if fid == 0 {
                 continue;
             }
-            if let Some(a) = acc.get_mut(fid as usize - 1) {
-                let (xu, yu) = (x as u64, y as u64);
-                a.n += 1;
-                a.sx += xu;
-                a.sy += yu;
-                a.sxx += xu * xu;
-                a.syy += yu * yu;
-                a.sxy += xu * yu;
-                a.bbox = [
-                    a.bbox[0].min(x as u16),
-                    a.bbox[1].min(y),
-                    a.bbox[2].max(x as u16),
-                    a.bbox[3].max(y),
+            if let (Some(a), Some(b)) = (
+                acc.get_mut(fid as usize - 1),
+                bbox.get_mut(fid as usize - 1),
+            ) {
+                a.add(x as u64, y as u64);
+                *b = [
+                    b[0].min(x as u16),
+                    b[1].min(y),
+                    b[2].max(x as u16),
+                    b[3].max(y),
                 ];
             }
         }
     }
-    for (i, a) in acc.iter().enumerate().take(chosen.len()) {
+    for (i, (a, b)) in acc.iter().zip(bbox).enumerate().take(chosen.len()) {
         let blob = Blob {
             label: i as u16 + 1,
             area: a.n,
-            bbox: a.bbox,
-            ellipse: Ellipse::from_sums(a.n, a.sx, a.sy, a.sxx, a.syy, a.sxy),
+            bbox: b,
+            ellipse: a.ellipse(),
         };
         let _ = out.list.push(blob);
     }

@@ -19,7 +19,7 @@
 //! [`TrackStats::not_created`]); every covariance is regularised by [`COV_FLOOR`] before inversion,
 //! so no division by zero; a label map whose labels exceed the blob list is rejected.
 
-use crate::blobs::{Blobs, Ellipse};
+use crate::blobs::{Blobs, Ellipse, Moments};
 use crate::image::LabelMap;
 use core::fmt;
 use serde::{Deserialize, Serialize};
@@ -108,27 +108,6 @@ fn inverse_form(e: &Ellipse, scale: f32) -> (f32, f32, f32) {
     );
     let det = (xx * yy - xy * xy).max(1e-6);
     (yy / det, -xy / det, xx / det)
-}
-
-#[derive(Clone, Copy, Default)]
-struct Moments {
-    n: u32,
-    sx: u64,
-    sy: u64,
-    sxx: u64,
-    syy: u64,
-    sxy: u64,
-}
-
-impl Moments {
-    fn add(&mut self, x: u64, y: u64) {
-        self.n += 1;
-        self.sx += x;
-        self.sy += y;
-        self.sxx += x * x;
-        self.syy += y * y;
-        self.sxy += x * y;
-    }
 }
 
 /// The tracker: up to `H` hypotheses.
@@ -304,7 +283,7 @@ impl<const H: usize> Tracker<H> {
             let m = mom.get(hi).copied().unwrap_or_default();
             let is_new = hi >= n_old;
             if c != 0 && m.n > 0 {
-                let e = Ellipse::from_sums(m.n, m.sx, m.sy, m.sxx, m.syy, m.sxy);
+                let e = m.ellipse();
                 if !is_new {
                     h.velocity = [e.cx - h.ellipse.cx, e.cy - h.ellipse.cy];
                     h.age += 1;

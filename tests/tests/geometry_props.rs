@@ -1,24 +1,13 @@
 //! Property tests of the geometry: FK∘IK, projection/back-projection, distortion/undistortion.
 
-use gesticam_core::camera::{Camera, Distortion, Extrinsics, Intrinsics};
+use gesticam_core::camera::{Camera, Extrinsics};
 use gesticam_core::kinematics::{self, ArmAngles, ArmLengths, JointLimits};
 use gesticam_core::math::{Mat3, Vec3};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use std::f32::consts::{FRAC_PI_2, PI};
 
-fn bouguet_left() -> Intrinsics {
-    Intrinsics {
-        fx: 536.07,
-        fy: 536.02,
-        cx: 342.37,
-        cy: 235.54,
-        skew: 0.0,
-        distortion: Distortion::from_array([-0.2651, -0.0467, 0.00183, -0.00031, 0.2523]),
-        width: 640,
-        height: 480,
-    }
-}
+use gesticam_host::vectors::bouguet_left;
 
 fn lengths() -> impl Strategy<Value = ArmLengths> {
     (200.0f32..400.0, 180.0f32..350.0)

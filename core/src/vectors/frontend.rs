@@ -123,10 +123,20 @@ pub fn encode_background(
     frames: &[&[u8]],
 ) -> Result<(), VectorError> {
     encode_background_params(w, p)?;
+    encode_images(w, width, height, frames)
+}
+
+/// `w h` u16, `n` u32, then the `n` images' bytes.
+fn encode_images(
+    w: &mut Writer<'_>,
+    width: u16,
+    height: u16,
+    images: &[&[u8]],
+) -> Result<(), VectorError> {
     w.u16(width)?;
     w.u16(height)?;
-    w.u32(frames.len() as u32)?;
-    frames.iter().try_for_each(|f| w.bytes(f))
+    w.u32(images.len() as u32)?;
+    images.iter().try_for_each(|i| w.bytes(i))
 }
 
 fn split_u8(buf: &mut [u8], n: usize) -> Result<(&mut [u8], &mut [u8]), VectorError> {
@@ -271,10 +281,7 @@ pub fn encode_blobs(
     images: &[&[u8]],
 ) -> Result<(), VectorError> {
     encode_blob_params(w, p)?;
-    w.u16(width)?;
-    w.u16(height)?;
-    w.u32(images.len() as u32)?;
-    images.iter().try_for_each(|i| w.bytes(i))
+    encode_images(w, width, height, images)
 }
 
 fn write_blob(w: &mut Writer<'_>, b: &Blob) -> Result<(), VectorError> {
@@ -366,10 +373,7 @@ pub fn encode_frontend(
     encode_blob_params(w, &c.blobs)?;
     w.u16(c.track.grace_frames)?;
     w.f32(c.track.ellipse_scale)?;
-    w.u16(width)?;
-    w.u16(height)?;
-    w.u32(frames.len() as u32)?;
-    frames.iter().try_for_each(|f| w.bytes(f))
+    encode_images(w, width, height, frames)
 }
 
 pub(super) fn compute_frontend(
