@@ -139,6 +139,8 @@ pub enum DetectError {
         /// Height in pixels.
         height: usize,
     },
+    /// The pattern has fewer than 2 corners per row or column.
+    InvalidPattern(Pattern),
     /// No X-junction candidates at all (blank or low-contrast image).
     NoCorners,
     /// Candidates were found but no chessboard grid larger than `largest` corners.
@@ -170,6 +172,9 @@ impl fmt::Display for DetectError {
         match self {
             DetectError::TooSmall { width, height } => {
                 write!(f, "image {width}x{height} is too small for a chessboard")
+            }
+            DetectError::InvalidPattern(p) => {
+                write!(f, "pattern {p} needs at least 2x2 inner corners")
             }
             DetectError::NoCorners => write!(f, "no chessboard corners found"),
             DetectError::NoBoard {
@@ -220,6 +225,9 @@ impl Gray {
     /// The pixel at `(x, y)` clamped to the image.
     #[inline]
     pub fn at_clamped(&self, x: isize, y: isize) -> f32 {
+        if self.width == 0 || self.height == 0 {
+            return 0.0;
+        }
         let xc = x.clamp(0, self.width as isize - 1) as usize;
         let yc = y.clamp(0, self.height as isize - 1) as usize;
         self.data.get(yc * self.width + xc).copied().unwrap_or(0.0)
@@ -227,7 +235,7 @@ impl Gray {
     /// Bilinear sample at `(x, y)`, clamped at the border.
     #[inline]
     pub fn bilinear(&self, x: f32, y: f32) -> f32 {
-        if !(x.is_finite() && y.is_finite()) {
+        if !(x.is_finite() && y.is_finite()) || self.width == 0 || self.height == 0 {
             return 0.0;
         }
         let x = x.clamp(0.0, (self.width - 1) as f32);
@@ -918,6 +926,9 @@ pub fn detect(
     pattern: Pattern,
     p: &DetectParams,
 ) -> Result<Vec<[f32; 2]>, DetectError> {
+    if pattern.cols < 2 || pattern.rows < 2 {
+        return Err(DetectError::InvalidPattern(pattern));
+    }
     if img.data.len() != img.width.saturating_mul(img.height) {
         return Err(DetectError::TooSmall {
             width: img.width,

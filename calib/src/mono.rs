@@ -264,6 +264,12 @@ pub fn zhang_intrinsics(
     estimate_skew: bool,
     min_view_diversity: f64,
 ) -> Result<IntrinsicParams, CalibError> {
+    if hs.len() < MIN_VIEWS {
+        return Err(CalibError::TooFewViews {
+            found: hs.len(),
+            needed: MIN_VIEWS,
+        });
+    }
     let s = 2.0 / (width as f64 + height as f64).max(1.0);
     let nrm = Matrix3::new(
         s,

@@ -188,6 +188,19 @@ fn wrong_pattern_and_blank_image_are_reported() {
         detect(&tiny, pat, &DetectParams::default()),
         Err(DetectError::TooSmall { .. })
     ));
+    let empty = Gray {
+        width: 0,
+        height: 0,
+        data: vec![],
+    };
+    assert!(detect(&empty, pat, &DetectParams::default()).is_err());
+    assert_eq!(empty.bilinear(1.0, 1.0), 0.0);
+    let bad = Pattern { cols: 1, rows: 0 };
+    assert_eq!(
+        detect(&img, bad, &DetectParams::default()),
+        Err(DetectError::InvalidPattern(bad))
+    );
+    assert!(gesticam_calib::mono::zhang_intrinsics(&[], 640, 480, false, 0.03).is_err());
     let inconsistent = Gray {
         width: 100,
         height: 100,
