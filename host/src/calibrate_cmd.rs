@@ -92,6 +92,24 @@ pub struct CalibrateArgs {
     /// Gaussian blur before corner detection, pixels.
     #[arg(long, default_value_t = 1.5)]
     pub blur_sigma: f32,
+    /// Sub-pixel refinement: most iterations per corner.
+    #[arg(long, default_value_t = 30)]
+    pub subpix_iterations: u32,
+    /// Sub-pixel refinement: stop when a step is shorter than this, pixels.
+    #[arg(long, default_value_t = 0.01)]
+    pub subpix_epsilon: f32,
+    /// Radius of the X-junction ring test, pixels.
+    #[arg(long, default_value_t = 4.0)]
+    pub ring_radius: f32,
+    /// Smallest dark/bright grey-level difference around a corner (0–255).
+    #[arg(long, default_value_t = 20.0)]
+    pub min_contrast: f32,
+    /// Also search images averaged over 2x2, 4x4, … blocks up to this factor.
+    #[arg(long, default_value_t = 8)]
+    pub max_downscale: usize,
+    /// Refuse views whose orientations are this alike (Zhang's system σ(n−1)/σ1).
+    #[arg(long, default_value_t = 0.03)]
+    pub min_view_diversity: f64,
     /// Most Levenberg–Marquardt iterations.
     #[arg(long, default_value_t = 200)]
     pub max_iterations: usize,
@@ -339,9 +357,13 @@ fn run_images(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> 
     }
     let dp = DetectParams {
         blur_sigma_px: a.blur_sigma,
+        ring_radius_px: a.ring_radius,
+        min_contrast: a.min_contrast,
+        max_downscale: a.max_downscale,
         subpix: gesticam_calib::subpix::SubPixParams {
             half_window: a.subpix_half_window,
-            ..Default::default()
+            max_iterations: a.subpix_iterations,
+            epsilon_px: a.subpix_epsilon,
         },
         ..Default::default()
     };
@@ -720,11 +742,11 @@ pub fn execute(a: &CalibrateArgs) -> Result<Option<Outcome>> {
     let opts = CalibOptions {
         estimate_distortion: parse_distortion(&a.distortion)?,
         estimate_skew: a.skew,
+        min_view_diversity: a.min_view_diversity,
         lm: LmParams {
             max_iterations: a.max_iterations,
             ..Default::default()
         },
-        ..Default::default()
     };
     let sopts = StereoOptions {
         fix_intrinsics: a.fix_intrinsics,
