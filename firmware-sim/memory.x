@@ -1,8 +1,7 @@
-/* QEMU mps2-an386 (Cortex-M4F): 4 MB SSRAM1 as flash at 0, SSRAM2/3 at 0x20000000.
-   The upper 2 MB of the data RAM (0x20200000..) is left free for the vector file, which the
-   runner loads there. */
+/* QEMU mps2-an386 (Cortex-M4F): 4 MB SSRAM1 as flash at 0, 4 MB SSRAM2/3 at 0x20000000 for data.
+   The vector file is loaded into the board's 16 MB PSRAM at 0x21000000 by the runner. */
 MEMORY
 {
   FLASH : ORIGIN = 0x00000000, LENGTH = 4M
-  RAM   : ORIGIN = 0x20000000, LENGTH = 2M
+  RAM   : ORIGIN = 0x20000000, LENGTH = 4M
 }

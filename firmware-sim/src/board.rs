@@ -8,10 +8,11 @@ use cortex_m_semihosting::hprintln;
 use gesticam_core::vectors::{WORK_U8, WORK_U16, WORK_U32, Work};
 use gesticam_firmware_sim::{ClockUnit, EXIT_FAULT, EXIT_PANIC, run};
 
-/// Where the runner places the vector file (`-device loader,file=…,addr=0x20200000`).
-pub const VECTORS_ADDR: usize = 0x2020_0000;
-/// The RAM window reserved for it (see `memory.x`).
-pub const VECTORS_MAX: usize = 0x0020_0000;
+/// Where the runner places the vector file (`-device loader,file=…,addr=0x21000000`): the
+/// MPS2 board's 16 MB PSRAM, so the vectors never compete with the program for SRAM.
+pub const VECTORS_ADDR: usize = 0x2100_0000;
+/// The size of that window.
+pub const VECTORS_MAX: usize = 0x0100_0000;
 /// Output scratch for one vector.
 const SCRATCH: usize = 64 * 1024;
 
