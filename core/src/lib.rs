@@ -12,6 +12,9 @@
 //! | cameras | [`camera`] | projection and back-projection of a validated rig never divide by zero |
 //! | arm model | [`kinematics`] | FK is total; IK returns a typed error for unreachable targets |
 //! | particles | [`particles`] | weights are finite, non-negative and sum to one after `normalize` |
+//! | output gate | [`gate`] | O(F) per pose, NaN poses are gaps, first pose always emitted |
+//! | networks | [`mlp`] | fixed-size inference, bit-identical host/board, int16 path within its bound |
+//! | gestures | [`gestures`] | causal; gaps and NaN never fire; re-arming and refractory period |
 //! | test vectors | [`vectors`] | one wire format read by core tests, the host and the board |
 //!
 //! ## Numbers
@@ -37,8 +40,11 @@
 extern crate std;
 
 pub mod camera;
+pub mod gate;
+pub mod gestures;
 pub mod image;
 pub mod kinematics;
 pub mod math;
+pub mod mlp;
 pub mod particles;
 pub mod vectors;

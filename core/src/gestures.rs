@@ -1,0 +1,585 @@
+//! Gesture recognition from a stream of poses: standardise, gate, keep a window of the last `K`
+//! gated poses, score it with one network per gesture (and hand) plus the shared preparation and
+//! retraction networks, then winner-takes-all with a threshold, re-arming and a refractory
+//! period to emit events.
+//!
+//! ```text
+//! pose ─► PoseNorm ─► Gate ─(emit)─► Window<K> ─► networks ─► combine (two-hand rules)
+//!                                                              └─► Decider ─► Event
+//! ```
+//!
+//! Guarantees:
+//! - Causal: the output at frame `t` depends only on poses `≤ t`.
+//! - [`Recognizer::push`] is O(networks · parameters), allocates nothing and never panics. A
+//!   missing pose (`None`) or one holding NaN/∞ is a gap: the networks are not run, their last
+//!   outputs are cleared to 0 and no event is emitted on that frame.
+//! - A network output that is NaN never wins (it counts as 0).
+//! - After an event for gesture `g`, `g` fires again only after its score fell below its
+//!   threshold (re-arming) and at least `refractory_frames` frames passed since any event.
+//! - Two-hand rules: a gesture whose rule is [`HandRule::Both`] scores the *minimum* of its left-
+//!   and right-hand networks (both hands must agree, e.g. attention = both hands waving hello);
+//!   [`HandRule::Either`] takes the maximum. Whole-body networks ([`Hand::Body`]) score directly.
+
+use crate::gate::{Decision, Gate, GateConfig, GateError};
+use crate::mlp::Network;
+use core::fmt;
+
+/// Standardised pose components are clamped to `±CLAMP` (the fixed-point input range).
+pub const CLAMP: f32 = 8.0;
+
+/// Per-component standardisation `z = clamp((x − mean)·inv_std, ±8)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseNorm<const F: usize> {
+    /// Means.
+    pub mean: [f32; F],
+    /// Reciprocal standard deviations.
+    pub inv_std: [f32; F],
+}
+
+impl<const F: usize> PoseNorm<F> {
+    /// The identity standardisation.
+    pub const IDENTITY: Self = PoseNorm {
+        mean: [0.0; F],
+        inv_std: [1.0; F],
+    };
+    /// Standardises one pose (NaN stays NaN).
+    pub fn apply(&self, x: &[f32; F]) -> [f32; F] {
+        core::array::from_fn(|i| {
+            let z = (x[i] - self.mean[i]) * self.inv_std[i];
+            if z.is_nan() {
+                z
+            } else {
+                z.clamp(-CLAMP, CLAMP)
+            }
+        })
+    }
+}
+
+/// The last `K` gated poses, oldest first.
+#[derive(Clone, Debug)]
+pub struct Window<const F: usize, const K: usize> {
+    poses: [[f32; F]; K],
+    next: usize,
+    len: usize,
+}
+
+impl<const F: usize, const K: usize> Default for Window<F, K> {
+    fn default() -> Self {
+        Window {
+            poses: [[0.0; F]; K],
+            next: 0,
+            len: 0,
+        }
+    }
+}
+
+impl<const F: usize, const K: usize> Window<F, K> {
+    /// Appends a pose, dropping the oldest when full.
+    pub fn push(&mut self, pose: &[f32; F]) {
+        if let Some(slot) = self.poses.get_mut(self.next) {
+            *slot = *pose;
+        }
+        self.next = if self.next + 1 >= K { 0 } else { self.next + 1 };
+        self.len = (self.len + 1).min(K);
+    }
+    /// True when `K` poses are held.
+    pub fn is_full(&self) -> bool {
+        self.len == K
+    }
+    /// Empties the window.
+    pub fn clear(&mut self) {
+        self.len = 0;
+        self.next = 0;
+    }
+    /// The network input: the `K` poses oldest first, flattened (`I` must be `F·K`, checked at
+    /// compile time).
+    pub fn input<const I: usize>(&self) -> [f32; I] {
+        const { assert!(I == F * K, "network input must be F·K") };
+        let mut out = [0.0f32; I];
+        for (k, chunk) in out.chunks_exact_mut(F.max(1)).enumerate() {
+            let idx = (self.next + k) % K.max(1);
+            if let Some(p) = self.poses.get(idx) {
+                chunk.copy_from_slice(p);
+            }
+        }
+        out
+    }
+}
+
+/// Which hand a gesture network watches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Hand {
+    /// The whole body's features.
+    Body,
+    /// The left hand's.
+    Left,
+    /// The right hand's.
+    Right,
+}
+
+/// How a gesture's per-hand networks combine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum HandRule {
+    /// Either hand (maximum).
+    #[default]
+    Either,
+    /// Both hands (minimum).
+    Both,
+}
+
+/// What a network recognises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Role {
+    /// The stroke of gesture `gesture` (0-based) by `hand`.
+    Gesture {
+        /// Gesture index, 0-based.
+        gesture: u8,
+        /// Which hand.
+        hand: Hand,
+    },
+    /// Preparation (moving into a gesture), shared by all gestures.
+    Preparation,
+    /// Retraction (returning to rest), shared by all gestures.
+    Retraction,
+}
+
+/// Event rules.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DeciderConfig<const G: usize> {
+    /// Score a gesture must reach to fire.
+    pub threshold: [f32; G],
+    /// Frames after any event during which no other fires.
+    pub refractory_frames: u32,
+    /// When true, the preparation and retraction networks take part in winner-takes-all: a
+    /// frame whose phase score beats the best gesture emits nothing.
+    pub use_phase: bool,
+    /// Per-gesture hand rules.
+    pub rule: [HandRule; G],
+}
+
+/// One recognised gesture.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Event {
+    /// Frame index (0 = the first frame pushed).
+    pub frame: u32,
+    /// Gesture index, 0-based.
+    pub gesture: u8,
+    /// The winning score.
+    pub score: f32,
+}
+
+/// Winner-takes-all with threshold, re-arming and refractory period, on per-frame scores.
+#[derive(Clone, Debug)]
+pub struct Decider<const G: usize> {
+    cfg: DeciderConfig<G>,
+    armed: [bool; G],
+    since: u32,
+    frame: u32,
+}
+
+fn finite_or_zero(x: f32) -> f32 {
+    if x.is_nan() { 0.0 } else { x }
+}
+
+impl<const G: usize> Decider<G> {
+    /// A decider with every gesture armed.
+    pub fn new(cfg: DeciderConfig<G>) -> Self {
+        Decider {
+            cfg,
+            armed: [true; G],
+            since: u32::MAX,
+            frame: 0,
+        }
+    }
+    /// The configuration.
+    pub fn config(&self) -> &DeciderConfig<G> {
+        &self.cfg
+    }
+    /// One frame: `scores` per gesture (None for a gap) and the phase scores.
+    pub fn step(&mut self, scores: Option<(&[f32; G], f32, f32)>) -> Option<Event> {
+        let frame = self.frame;
+        self.frame = self.frame.saturating_add(1);
+        self.since = self.since.saturating_add(1);
+        let (scores, prep, retr) = scores?;
+        let mut best: Option<(usize, f32)> = None;
+        for (g, &s) in scores.iter().enumerate() {
+            let s = finite_or_zero(s);
+            if s < self.cfg.threshold.get(g).copied().unwrap_or(1.0) {
+                if let Some(a) = self.armed.get_mut(g) {
+                    *a = true;
+                }
+            }
+            if best.is_none_or(|(_, b)| s > b) {
+                best = Some((g, s));
+            }
+        }
+        let (g, s) = best?;
+        if self.cfg.use_phase && finite_or_zero(prep).max(finite_or_zero(retr)) >= s {
+            return None;
+        }
+        let thr = self.cfg.threshold.get(g).copied().unwrap_or(1.0);
+        let armed = self.armed.get(g).copied().unwrap_or(false);
+        if s >= thr && armed && self.since >= self.cfg.refractory_frames {
+            if let Some(a) = self.armed.get_mut(g) {
+                *a = false;
+            }
+            self.since = 0;
+            return Some(Event {
+                frame,
+                gesture: g as u8,
+                score: s,
+            });
+        }
+        None
+    }
+}
+
+/// Why a recogniser cannot be built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum RecognizerError {
+    /// The gate configuration is invalid.
+    Gate(GateError),
+    /// `roles` and `nets` differ in length, or there are more than `N` networks.
+    Count {
+        /// Networks given.
+        nets: usize,
+        /// Roles given.
+        roles: usize,
+        /// Capacity `N`.
+        capacity: usize,
+    },
+    /// A role names a gesture index `≥ G`.
+    Gesture {
+        /// The index.
+        gesture: u8,
+    },
+}
+
+impl fmt::Display for RecognizerError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            RecognizerError::Gate(e) => write!(f, "{e}"),
+            RecognizerError::Count {
+                nets,
+                roles,
+                capacity,
+            } => write!(
+                f,
+                "{nets} networks, {roles} roles, capacity {capacity}: counts must agree and fit"
+            ),
+            RecognizerError::Gesture { gesture } => {
+                write!(
+                    f,
+                    "a network role names gesture index {gesture}, out of range"
+                )
+            }
+        }
+    }
+}
+
+impl core::error::Error for RecognizerError {}
+
+/// The whole recogniser: `F` pose components, window of `K`, network input `I = F·K`, `G`
+/// gestures, at most `N` networks of type `Net` (borrowed, so the board can keep them in
+/// flash or a static).
+pub struct Recognizer<
+    'a,
+    const F: usize,
+    const K: usize,
+    const I: usize,
+    const G: usize,
+    const N: usize,
+    Net,
+> {
+    norm: PoseNorm<F>,
+    gate: Gate<F>,
+    window: Window<F, K>,
+    nets: &'a [Net],
+    roles: &'a [Role],
+    outputs: [f32; N],
+    decider: Decider<G>,
+    last: Decision,
+}
+
+/// What one frame produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameOutput<const G: usize> {
+    /// The gate's decision.
+    pub decision: Decision,
+    /// Combined per-gesture scores (None on a gap or before the window filled).
+    pub scores: Option<[f32; G]>,
+    /// Preparation and retraction scores (0 when absent).
+    pub phase: (f32, f32),
+    /// The event, if one fired.
+    pub event: Option<Event>,
+}
+
+impl<'a, const F: usize, const K: usize, const I: usize, const G: usize, const N: usize, Net>
+    Recognizer<'a, F, K, I, G, N, Net>
+where
+    Net: Network<I>,
+{
+    /// Checks the configuration once.
+    pub fn new(
+        norm: PoseNorm<F>,
+        gate: GateConfig,
+        nets: &'a [Net],
+        roles: &'a [Role],
+        decider: DeciderConfig<G>,
+    ) -> Result<Self, RecognizerError> {
+        const { assert!(I == F * K, "network input must be F·K") };
+        if nets.len() != roles.len() || nets.len() > N {
+            return Err(RecognizerError::Count {
+                nets: nets.len(),
+                roles: roles.len(),
+                capacity: N,
+            });
+        }
+        for r in roles {
+            if let Role::Gesture { gesture, .. } = r {
+                if usize::from(*gesture) >= G {
+                    return Err(RecognizerError::Gesture { gesture: *gesture });
+                }
+            }
+        }
+        Ok(Recognizer {
+            norm,
+            gate: Gate::new(gate).map_err(RecognizerError::Gate)?,
+            window: Window::default(),
+            nets,
+            roles,
+            outputs: [0.0; N],
+            decider: Decider::new(decider),
+            last: Decision::Gap,
+        })
+    }
+
+    /// The raw network outputs of the last evaluation, in `nets` order.
+    pub fn outputs(&self) -> &[f32] {
+        self.outputs.get(..self.nets.len()).unwrap_or(&[])
+    }
+
+    /// The last gate decision.
+    pub fn last_decision(&self) -> Decision {
+        self.last
+    }
+
+    fn combine(&self) -> ([f32; G], f32, f32) {
+        let mut body = [0.0f32; G];
+        let mut left = [0.0f32; G];
+        let mut right = [0.0f32; G];
+        let (mut prep, mut retr) = (0.0f32, 0.0f32);
+        for (r, &o) in self.roles.iter().zip(&self.outputs) {
+            let o = finite_or_zero(o);
+            match *r {
+                Role::Gesture { gesture, hand } => {
+                    let g = usize::from(gesture);
+                    let slot = match hand {
+                        Hand::Body => body.get_mut(g),
+                        Hand::Left => left.get_mut(g),
+                        Hand::Right => right.get_mut(g),
+                    };
+                    if let Some(s) = slot {
+                        *s = s.max(o);
+                    }
+                }
+                Role::Preparation => prep = prep.max(o),
+                Role::Retraction => retr = retr.max(o),
+            }
+        }
+        let rules = self.decider.config().rule;
+        let scores = core::array::from_fn(|g| {
+            let hands = match rules[g] {
+                HandRule::Either => left[g].max(right[g]),
+                HandRule::Both => left[g].min(right[g]),
+            };
+            body[g].max(hands)
+        });
+        (scores, prep, retr)
+    }
+
+    /// One frame: a raw pose (`None` when no skeleton was seen).
+    pub fn push(&mut self, pose: Option<&[f32; F]>) -> FrameOutput<G> {
+        let decision = match pose {
+            None => self.gate.gap(),
+            Some(p) => {
+                let z = self.norm.apply(p);
+                let d = self.gate.push(&z);
+                if d == Decision::Emit {
+                    self.window.push(&z);
+                    if self.window.is_full() {
+                        let x: [f32; I] = self.window.input();
+                        for (o, n) in self.outputs.iter_mut().zip(self.nets) {
+                            *o = n.score(&x);
+                        }
+                    }
+                }
+                d
+            }
+        };
+        self.last = decision;
+        let gap = matches!(decision, Decision::Gap | Decision::NonFinite);
+        if gap {
+            self.outputs = [0.0; N];
+        }
+        if gap || !self.window.is_full() {
+            let event = self.decider.step(None);
+            return FrameOutput {
+                decision,
+                scores: None,
+                phase: (0.0, 0.0),
+                event,
+            };
+        }
+        let (scores, prep, retr) = self.combine();
+        let event = self.decider.step(Some((&scores, prep, retr)));
+        FrameOutput {
+            decision,
+            scores: Some(scores),
+            phase: (prep, retr),
+            event,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A network that reports one input component.
+    struct Probe(usize);
+    impl Network<4> for Probe {
+        fn score(&self, x: &[f32; 4]) -> f32 {
+            x[self.0]
+        }
+    }
+
+    fn decider(use_phase: bool) -> DeciderConfig<2> {
+        DeciderConfig {
+            threshold: [0.5, 0.5],
+            refractory_frames: 4,
+            use_phase,
+            rule: [HandRule::Either, HandRule::Both],
+        }
+    }
+
+    #[test]
+    fn window_orders_oldest_first() {
+        let mut w = Window::<2, 3>::default();
+        for k in 0..4 {
+            w.push(&[k as f32, 10.0 + k as f32]);
+        }
+        assert!(w.is_full());
+        assert_eq!(w.input::<6>(), [1.0, 11.0, 2.0, 12.0, 3.0, 13.0]);
+    }
+
+    #[test]
+    fn decider_rearms_and_respects_refractory() {
+        let mut d = Decider::new(decider(false));
+        let s = |a: f32, b: f32| [a, b];
+        let seq = [
+            s(0.9, 0.1),
+            s(0.9, 0.1),
+            s(0.2, 0.1),
+            s(0.9, 0.1),
+            s(0.1, 0.1),
+            s(0.1, 0.1),
+            s(0.9, 0.1),
+        ];
+        let ev: std::vec::Vec<_> = seq
+            .iter()
+            .filter_map(|x| d.step(Some((x, 0.0, 0.0))))
+            .map(|e| e.frame)
+            .collect();
+        // frame 0 fires; frame 3 is re-armed but inside the refractory period; frame 6 fires
+        assert_eq!(ev, [0, 6]);
+        let mut d = Decider::new(decider(false));
+        assert!(d.step(Some((&[f32::NAN, 0.1], 0.0, 0.0))).is_none());
+        assert!(d.step(None).is_none());
+    }
+
+    #[test]
+    fn phase_networks_veto_when_they_win() {
+        let mut d = Decider::new(decider(true));
+        assert!(d.step(Some((&[0.8, 0.0], 0.9, 0.0))).is_none());
+        assert!(d.step(Some((&[0.8, 0.0], 0.1, 0.3))).is_some());
+    }
+
+    #[test]
+    fn recognizer_two_hand_rule_and_gaps() {
+        // gesture 0: body net on component 0; gesture 1: both hands, left on 1, right on 2;
+        // preparation on 3.
+        let nets = [Probe(0), Probe(1), Probe(2), Probe(3)];
+        let roles = [
+            Role::Gesture {
+                gesture: 0,
+                hand: Hand::Body,
+            },
+            Role::Gesture {
+                gesture: 1,
+                hand: Hand::Left,
+            },
+            Role::Gesture {
+                gesture: 1,
+                hand: Hand::Right,
+            },
+            Role::Preparation,
+        ];
+        let gate = GateConfig {
+            lower: 0.0,
+            upper: f32::INFINITY,
+            idle_frames: 1,
+            min_interval_frames: 1,
+        };
+        let mut r = Recognizer::<4, 1, 4, 2, 8, Probe>::new(
+            PoseNorm::IDENTITY,
+            gate,
+            &nets,
+            &roles,
+            decider(false),
+        )
+        .unwrap();
+        // only the left hand: the Both rule keeps gesture 1 silent
+        let o = r.push(Some(&[0.0, 0.9, 0.1, 0.0]));
+        assert_eq!(o.scores, Some([0.0, 0.1]));
+        assert!(o.event.is_none());
+        let o = r.push(Some(&[0.0, 0.9, 0.8, 0.0]));
+        assert_eq!(o.event.map(|e| (e.frame, e.gesture)), Some((1, 1)));
+        let o = r.push(None);
+        assert!(o.scores.is_none() && o.event.is_none());
+        assert!(r.outputs().iter().all(|&x| x == 0.0));
+        let o = r.push(Some(&[f32::NAN, 0.0, 0.0, 0.0]));
+        assert_eq!(o.decision, Decision::NonFinite);
+        assert!(o.event.is_none());
+        let bad = [Role::Gesture {
+            gesture: 5,
+            hand: Hand::Body,
+        }];
+        assert!(matches!(
+            Recognizer::<4, 1, 4, 2, 8, Probe>::new(
+                PoseNorm::IDENTITY,
+                gate,
+                &nets[..1],
+                &bad,
+                decider(false)
+            ),
+            Err(RecognizerError::Gesture { gesture: 5 })
+        ));
+        assert!(matches!(
+            Recognizer::<4, 1, 4, 2, 8, Probe>::new(
+                PoseNorm::IDENTITY,
+                gate,
+                &nets,
+                &roles[..2],
+                decider(false)
+            ),
+            Err(RecognizerError::Count { .. })
+        ));
+    }
+}

@@ -1,0 +1,523 @@
+//! The one place that knows how network weights are stored: a postcard header followed by the
+//! raw little-endian parameters.
+//!
+//! ```text
+//! blob = postcard(BlobHeader) ++ data[data_len]
+//! BlobHeader { magic "GCNN", version u16, format u8 (0 f32, 1 int16),
+//!              shapes [(inputs u32, outputs u32); 3], frac_bits [u8; 3], bound f32, data_len u32 }
+//! data (per layer, input side first): weights row-major (one row per output), then biases;
+//!      f32 → f32 LE each; int16 → i16 LE weights, i32 LE biases
+//! ```
+//!
+//! Guarantees: [`load_f32`] / [`load_q15`] check magic, version, format, every layer's shape
+//! against the compile-time shape of the target network, the data length and that every f32
+//! parameter is finite, before writing anything; an error names the layer and the sizes. They
+//! never panic on any bytes. [`write_f32`] / [`write_q15`] produce exactly what the loaders read
+//! (golden-bytes tests both ways).
+
+use super::Mlp;
+use super::fixed::MlpQ15;
+use core::fmt;
+use serde::{Deserialize, Serialize};
+
+/// Magic bytes of a network blob.
+pub const MAGIC: [u8; 4] = *b"GCNN";
+/// Format version of the blob.
+pub const VERSION: u16 = 1;
+/// Format byte of f32 networks.
+pub const FORMAT_F32: u8 = 0;
+/// Format byte of int16 networks.
+pub const FORMAT_Q15: u8 = 1;
+
+/// The postcard-encoded head of a blob.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BlobHeader {
+    /// [`MAGIC`].
+    pub magic: [u8; 4],
+    /// [`VERSION`].
+    pub version: u16,
+    /// [`FORMAT_F32`] or [`FORMAT_Q15`].
+    pub format: u8,
+    /// `(inputs, outputs)` of each layer.
+    pub shapes: [(u32, u32); 3],
+    /// Weight fraction bits per layer (int16 only; 0 for f32).
+    pub frac_bits: [u8; 3],
+    /// The fixed-point error bound (int16 only; 0 for f32).
+    pub bound: f32,
+    /// Bytes of parameters after the header.
+    pub data_len: u32,
+}
+
+/// Why a blob was refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[non_exhaustive]
+pub enum BlobError {
+    /// The header does not decode (truncated or not a blob).
+    Header,
+    /// The blob does not start with [`MAGIC`].
+    BadMagic,
+    /// Another format version.
+    Version {
+        /// Version in the blob.
+        found: u16,
+    },
+    /// Another number format (f32 blob given to the int16 loader or the reverse).
+    Format {
+        /// Format byte in the blob.
+        found: u8,
+        /// The loader's format.
+        expected: u8,
+    },
+    /// A layer's shape differs from the network's.
+    Shape {
+        /// Layer index, input side first.
+        layer: u8,
+        /// `(inputs, outputs)` of the network type.
+        expected: (u32, u32),
+        /// `(inputs, outputs)` in the blob.
+        found: (u32, u32),
+    },
+    /// The parameter bytes are not as long as the shapes say.
+    DataLength {
+        /// Bytes the shapes need.
+        expected: u32,
+        /// Bytes present.
+        found: u32,
+    },
+    /// A parameter of this layer is NaN or infinite.
+    NonFinite {
+        /// Layer index.
+        layer: u8,
+    },
+    /// The output buffer is too small.
+    OutputFull,
+}
+
+impl fmt::Display for BlobError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            BlobError::Header => write!(f, "network blob header unreadable (truncated?)"),
+            BlobError::BadMagic => write!(f, "not a gesticam network blob (bad magic)"),
+            BlobError::Version { found } => {
+                write!(f, "network blob version {found}, expected {VERSION}")
+            }
+            BlobError::Format { found, expected } => {
+                write!(f, "network blob format {found}, expected {expected}")
+            }
+            BlobError::Shape {
+                layer,
+                expected,
+                found,
+            } => write!(
+                f,
+                "layer {layer} is {}x{} in the blob, the network needs {}x{}",
+                found.0, found.1, expected.0, expected.1
+            ),
+            BlobError::DataLength { expected, found } => write!(
+                f,
+                "network blob holds {found} parameter bytes, the shapes need {expected}"
+            ),
+            BlobError::NonFinite { layer } => {
+                write!(f, "layer {layer} of the blob has a non-finite parameter")
+            }
+            BlobError::OutputFull => write!(f, "output buffer too small for the blob"),
+        }
+    }
+}
+
+impl core::error::Error for BlobError {}
+
+fn shapes_of<const I: usize, const H1: usize, const H2: usize>() -> [(u32, u32); 3] {
+    Mlp::<I, H1, H2>::SHAPES.map(|(a, b)| (a as u32, b as u32))
+}
+
+/// Reads and checks the header; returns it and the parameter bytes.
+pub fn read_header(bytes: &[u8]) -> Result<(BlobHeader, &[u8]), BlobError> {
+    if bytes.get(..4).is_some_and(|m| m != MAGIC) {
+        return Err(BlobError::BadMagic);
+    }
+    let (h, rest): (BlobHeader, &[u8]) =
+        postcard::take_from_bytes(bytes).map_err(|_| BlobError::Header)?;
+    if h.magic != MAGIC {
+        return Err(BlobError::BadMagic);
+    }
+    if h.version != VERSION {
+        return Err(BlobError::Version { found: h.version });
+    }
+    Ok((h, rest))
+}
+
+fn check<const I: usize, const H1: usize, const H2: usize>(
+    h: &BlobHeader,
+    data: &[u8],
+    format: u8,
+    wbytes: u32,
+    bbytes: u32,
+) -> Result<(), BlobError> {
+    if h.format != format {
+        return Err(BlobError::Format {
+            found: h.format,
+            expected: format,
+        });
+    }
+    let want = shapes_of::<I, H1, H2>();
+    for (layer, (e, f)) in want.iter().zip(&h.shapes).enumerate() {
+        if e != f {
+            return Err(BlobError::Shape {
+                layer: layer as u8,
+                expected: *e,
+                found: *f,
+            });
+        }
+    }
+    let need: u32 = want.iter().map(|(i, o)| i * o * wbytes + o * bbytes).sum();
+    let found = u32::try_from(data.len()).unwrap_or(u32::MAX);
+    if h.data_len != need || found != need {
+        return Err(BlobError::DataLength {
+            expected: need,
+            found: found.min(h.data_len),
+        });
+    }
+    Ok(())
+}
+
+struct Cursor<'a> {
+    buf: &'a [u8],
+    pos: usize,
+}
+
+impl Cursor<'_> {
+    fn take<const K: usize>(&mut self) -> [u8; K] {
+        let mut a = [0u8; K];
+        if let Some(s) = self.buf.get(self.pos..self.pos + K) {
+            a.copy_from_slice(s);
+        }
+        self.pos += K;
+        a
+    }
+}
+
+struct Out<'a> {
+    buf: &'a mut [u8],
+    pos: usize,
+}
+
+impl Out<'_> {
+    fn put(&mut self, b: &[u8]) -> Result<(), BlobError> {
+        let end = self.pos + b.len();
+        self.buf
+            .get_mut(self.pos..end)
+            .ok_or(BlobError::OutputFull)?
+            .copy_from_slice(b);
+        self.pos = end;
+        Ok(())
+    }
+}
+
+fn f32_layer<const I: usize, const O: usize>(
+    c: &mut Cursor<'_>,
+    w: &mut [[f32; I]; O],
+    b: &mut [f32; O],
+) -> bool {
+    let mut ok = true;
+    for x in w.iter_mut().flatten().chain(b.iter_mut()) {
+        *x = f32::from_le_bytes(c.take());
+        ok &= x.is_finite();
+    }
+    ok
+}
+
+/// Loads an f32 blob into `m` (unchanged on error).
+pub fn load_f32<const I: usize, const H1: usize, const H2: usize>(
+    bytes: &[u8],
+    m: &mut Mlp<I, H1, H2>,
+) -> Result<(), BlobError> {
+    let (h, data) = read_header(bytes)?;
+    check::<I, H1, H2>(&h, data, FORMAT_F32, 4, 4)?;
+    // Validate finiteness before touching `m`.
+    for (layer, chunk) in layer_ranges::<I, H1, H2>(4, 4).iter().enumerate() {
+        let ok = data
+            .get(chunk.0..chunk.1)
+            .unwrap_or(&[])
+            .chunks_exact(4)
+            .all(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]).is_finite());
+        if !ok {
+            return Err(BlobError::NonFinite { layer: layer as u8 });
+        }
+    }
+    let mut c = Cursor { buf: data, pos: 0 };
+    f32_layer(&mut c, &mut m.l1.weight, &mut m.l1.bias);
+    f32_layer(&mut c, &mut m.l2.weight, &mut m.l2.bias);
+    f32_layer(&mut c, &mut m.out.weight, &mut m.out.bias);
+    Ok(())
+}
+
+fn layer_ranges<const I: usize, const H1: usize, const H2: usize>(
+    wbytes: usize,
+    bbytes: usize,
+) -> [(usize, usize); 3] {
+    let mut start = 0;
+    Mlp::<I, H1, H2>::SHAPES.map(|(i, o)| {
+        let end = start + i * o * wbytes + o * bbytes;
+        let r = (start, end);
+        start = end;
+        r
+    })
+}
+
+fn write_header(out: &mut [u8], h: &BlobHeader) -> Result<usize, BlobError> {
+    Ok(postcard::to_slice(h, out)
+        .map_err(|_| BlobError::OutputFull)?
+        .len())
+}
+
+/// Writes `m` as an f32 blob into `out`; returns the blob's length.
+pub fn write_f32<const I: usize, const H1: usize, const H2: usize>(
+    m: &Mlp<I, H1, H2>,
+    out: &mut [u8],
+) -> Result<usize, BlobError> {
+    let h = BlobHeader {
+        magic: MAGIC,
+        version: VERSION,
+        format: FORMAT_F32,
+        shapes: shapes_of::<I, H1, H2>(),
+        frac_bits: [0; 3],
+        bound: 0.0,
+        data_len: (Mlp::<I, H1, H2>::BYTES) as u32,
+    };
+    let n = write_header(out, &h)?;
+    let mut o = Out { buf: out, pos: n };
+    let all =
+        m.l1.weight
+            .iter()
+            .flatten()
+            .chain(&m.l1.bias)
+            .chain(m.l2.weight.iter().flatten())
+            .chain(&m.l2.bias)
+            .chain(m.out.weight.iter().flatten())
+            .chain(&m.out.bias);
+    for x in all {
+        o.put(&x.to_le_bytes())?;
+    }
+    Ok(o.pos)
+}
+
+/// Bytes of the int16 parameters (what `data_len` holds for an int16 blob).
+pub const fn q15_data_len(shapes: &[(usize, usize); 3]) -> usize {
+    let mut n = 0;
+    let mut k = 0;
+    while k < 3 {
+        n += shapes[k].0 * shapes[k].1 * 2 + shapes[k].1 * 4;
+        k += 1;
+    }
+    n
+}
+
+/// Writes `q` as an int16 blob into `out`; returns the blob's length.
+pub fn write_q15<const I: usize, const H1: usize, const H2: usize>(
+    q: &MlpQ15<I, H1, H2>,
+    out: &mut [u8],
+) -> Result<usize, BlobError> {
+    let h = BlobHeader {
+        magic: MAGIC,
+        version: VERSION,
+        format: FORMAT_Q15,
+        shapes: shapes_of::<I, H1, H2>(),
+        frac_bits: [
+            q.l1.weight_frac_bits,
+            q.l2.weight_frac_bits,
+            q.out.weight_frac_bits,
+        ],
+        bound: q.bound,
+        data_len: q15_data_len(&Mlp::<I, H1, H2>::SHAPES) as u32,
+    };
+    let n = write_header(out, &h)?;
+    let mut o = Out { buf: out, pos: n };
+    for w in q.l1.weight_q.iter().flatten() {
+        o.put(&w.to_le_bytes())?;
+    }
+    for b in &q.l1.bias_acc {
+        o.put(&b.to_le_bytes())?;
+    }
+    for w in q.l2.weight_q.iter().flatten() {
+        o.put(&w.to_le_bytes())?;
+    }
+    for b in &q.l2.bias_acc {
+        o.put(&b.to_le_bytes())?;
+    }
+    for w in q.out.weight_q.iter().flatten() {
+        o.put(&w.to_le_bytes())?;
+    }
+    for b in &q.out.bias_acc {
+        o.put(&b.to_le_bytes())?;
+    }
+    Ok(o.pos)
+}
+
+fn q_layer<const I: usize, const O: usize>(
+    c: &mut Cursor<'_>,
+    w: &mut [[i16; I]; O],
+    b: &mut [i32; O],
+) {
+    for x in w.iter_mut().flatten() {
+        *x = i16::from_le_bytes(c.take());
+    }
+    for x in b.iter_mut() {
+        *x = i32::from_le_bytes(c.take());
+    }
+}
+
+/// Loads an int16 blob into `q` (unchanged on error).
+pub fn load_q15<const I: usize, const H1: usize, const H2: usize>(
+    bytes: &[u8],
+    q: &mut MlpQ15<I, H1, H2>,
+) -> Result<(), BlobError> {
+    let (h, data) = read_header(bytes)?;
+    check::<I, H1, H2>(&h, data, FORMAT_Q15, 2, 4)?;
+    if !(h.bound.is_finite() && h.bound >= 0.0) {
+        return Err(BlobError::NonFinite { layer: 2 });
+    }
+    if let Some(layer) = h.frac_bits.iter().position(|&f| f > 30) {
+        return Err(BlobError::Shape {
+            layer: layer as u8,
+            expected: (0, 30),
+            found: (0, u32::from(h.frac_bits[layer])),
+        });
+    }
+    let mut c = Cursor { buf: data, pos: 0 };
+    q_layer(&mut c, &mut q.l1.weight_q, &mut q.l1.bias_acc);
+    q_layer(&mut c, &mut q.l2.weight_q, &mut q.l2.bias_acc);
+    q_layer(&mut c, &mut q.out.weight_q, &mut q.out.bias_acc);
+    q.l1.weight_frac_bits = h.frac_bits[0];
+    q.l2.weight_frac_bits = h.frac_bits[1];
+    q.out.weight_frac_bits = h.frac_bits[2];
+    q.bound = h.bound;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::fixed::quantize;
+    use super::*;
+
+    fn net() -> Mlp<3, 2, 2> {
+        let mut m = Mlp::<3, 2, 2>::ZERO;
+        let mut v = 0.0f32;
+        for x in
+            m.l1.weight
+                .iter_mut()
+                .flatten()
+                .chain(&mut m.l1.bias)
+                .chain(m.l2.weight.iter_mut().flatten())
+                .chain(&mut m.l2.bias)
+                .chain(m.out.weight.iter_mut().flatten())
+                .chain(&mut m.out.bias)
+        {
+            v += 0.25;
+            *x = v - 2.0;
+        }
+        m
+    }
+
+    #[test]
+    fn f32_golden_bytes_both_ways() {
+        let m = net();
+        let mut buf = [0u8; 256];
+        let n = write_f32(&m, &mut buf).unwrap();
+        // header: magic, version 1 (varint), format 0, shapes as varints, frac 0,0,0,
+        // bound 0.0 (4 bytes LE), data_len 68 (varint): 17 parameters
+        let golden_head: [u8; 20] = [
+            b'G', b'C', b'N', b'N', 1, 0, 3, 2, 2, 2, 2, 1, 0, 0, 0, 0, 0, 0, 0, 68,
+        ];
+        assert_eq!(&buf[..20], &golden_head);
+        assert_eq!(n, 20 + 68);
+        // first parameter: -1.75 LE
+        assert_eq!(&buf[20..24], &(-1.75f32).to_le_bytes());
+        let mut back = Mlp::<3, 2, 2>::ZERO;
+        load_f32(&buf[..n], &mut back).unwrap();
+        assert_eq!(back, m);
+        // and reading the golden bytes gives the same network
+        let mut golden = std::vec::Vec::from(&buf[..20]);
+        golden.extend((0..17).flat_map(|k| (0.25 * (k + 1) as f32 - 2.0).to_le_bytes()));
+        let mut g = Mlp::<3, 2, 2>::ZERO;
+        load_f32(&golden, &mut g).unwrap();
+        assert_eq!(g, m);
+    }
+
+    #[test]
+    fn loaders_refuse_wrong_blobs_with_named_layers() {
+        let m = net();
+        let mut buf = [0u8; 256];
+        let n = write_f32(&m, &mut buf).unwrap();
+        let blob = &buf[..n];
+        let mut other = Mlp::<4, 2, 2>::ZERO;
+        let e = load_f32(blob, &mut other).unwrap_err();
+        assert_eq!(
+            e,
+            BlobError::Shape {
+                layer: 0,
+                expected: (4, 2),
+                found: (3, 2)
+            }
+        );
+        assert!(std::format!("{e}").contains("layer 0"));
+        let mut other2 = Mlp::<3, 2, 5>::ZERO;
+        assert!(matches!(
+            load_f32(blob, &mut other2),
+            Err(BlobError::Shape { layer: 1, .. })
+        ));
+        let mut v = blob.to_vec();
+        v[4] = 7;
+        let mut same = Mlp::<3, 2, 2>::ZERO;
+        assert_eq!(
+            load_f32(&v, &mut same),
+            Err(BlobError::Version { found: 7 })
+        );
+        assert_eq!(load_f32(b"XXXX", &mut same), Err(BlobError::BadMagic));
+        for cut in 0..n {
+            assert!(load_f32(&blob[..cut], &mut same).is_err(), "cut {cut}");
+        }
+        assert_eq!(
+            same,
+            Mlp::ZERO,
+            "a failed load leaves the network unchanged"
+        );
+        let mut v = blob.to_vec();
+        v[n - 1] = 0x7f;
+        v[n - 2] = 0xc0;
+        assert_eq!(
+            load_f32(&v, &mut same),
+            Err(BlobError::NonFinite { layer: 2 })
+        );
+        let mut q = MlpQ15::<3, 2, 2>::ZERO;
+        assert_eq!(
+            load_q15(blob, &mut q),
+            Err(BlobError::Format {
+                found: 0,
+                expected: 1
+            })
+        );
+        // garbage never panics
+        for k in 0..200u32 {
+            let junk: std::vec::Vec<u8> = (0..(k % 40)).map(|i| (i * 31 + k * 7) as u8).collect();
+            let _ = load_f32(&junk, &mut same);
+            let _ = load_q15(&junk, &mut q);
+        }
+    }
+
+    #[test]
+    fn q15_round_trip() {
+        let m = net();
+        let mut q = MlpQ15::<3, 2, 2>::ZERO;
+        quantize(&m, &mut q).unwrap();
+        let mut buf = [0u8; 256];
+        let n = write_q15(&q, &mut buf).unwrap();
+        let mut back = MlpQ15::<3, 2, 2>::ZERO;
+        load_q15(&buf[..n], &mut back).unwrap();
+        assert_eq!(back, q);
+        let x = [0.3, -1.0, 2.0];
+        assert_eq!(back.score(&x), q.score(&x));
+        assert!((q.score(&x) - m.score(&x)).abs() <= q.bound);
+    }
+}

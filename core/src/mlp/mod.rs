@@ -1,0 +1,234 @@
+//! Fixed-size multilayer perceptrons: the thesis's gesture networks (a window of poses in, two
+//! sigmoid hidden layers, one sigmoid output).
+//!
+//! Guarantees:
+//! - Sizes are const generics ([`Dense<I, O>`], [`Mlp<I, H1, H2>`]); no inference code indexes
+//!   out of bounds and nothing allocates. [`Mlp::score`] is total: finite inputs give an output
+//!   in `[0, 1]`; a NaN input gives NaN (the recogniser treats NaN as "no vote", never a winner).
+//! - Every operation is `+ − ×` in a fixed order plus [`sigmoid`], a pure-`f32` approximation
+//!   (no `libm`, no `f64`), so the host and the Cortex-M4F give **bit-identical** outputs.
+//!   [`sigmoid`] is within [`SIGMOID_MAX_ERROR`] of the exact logistic function (tested on a
+//!   dense grid against `f64`).
+//! - Dot products use eight interleaved accumulators summed in a fixed tree, which the host
+//!   compiler vectorises and the board runs scalar — the same operations in the same order.
+//!
+//! Inference knows no serialisation: weight blobs are read and written only by [`blob`]; the
+//! int16 fixed-point path with its error bound is [`fixed`].
+
+pub mod blob;
+pub mod fixed;
+
+/// Largest absolute difference between [`sigmoid`] and the exact logistic function over all
+/// finite `f32` inputs (measured maximum on a 4·10⁶-point grid is below 2·10⁻⁷; the bound leaves
+/// a margin).
+pub const SIGMOID_MAX_ERROR: f32 = 1.0e-6;
+
+/// Relative error bound of [`exp_approx`] on `[-87, 88]` (degree-6 polynomial after a
+/// Cody–Waite reduction; measured maximum below 3·10⁻⁷).
+pub const EXP_MAX_REL_ERROR: f32 = 1.0e-6;
+
+/// `e^x` in pure `f32`: `x = n·ln2 + r` with `|r| ≤ ln2/2`, a degree-6 Taylor polynomial for
+/// `e^r`, and `2^n` assembled from its bits. Inputs are clamped to `[-87, 88]`; NaN gives NaN.
+pub fn exp_approx(x: f32) -> f32 {
+    if x.is_nan() {
+        return f32::NAN;
+    }
+    let x = x.clamp(-87.0, 88.0);
+    const LOG2E: f32 = core::f32::consts::LOG2_E;
+    // ln 2 split so that n·LN2_HI is exact for |n| ≤ 128.
+    const LN2_HI: f32 = 0.693_145_75;
+    const LN2_LO: f32 = 1.428_606_8e-6;
+    let t = x * LOG2E;
+    let n = if t >= 0.0 {
+        (t + 0.5) as i32
+    } else {
+        (t - 0.5) as i32
+    };
+    let nf = n as f32;
+    let r = (x - nf * LN2_HI) - nf * LN2_LO;
+    // e^r ≈ 1 + r + r²/2 + … + r⁶/720 (Horner).
+    let p = 1.0
+        + r * (1.0
+            + r * (0.5
+                + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
+    // 2^n for n in [-126, 127] from the exponent bits; the clamp above keeps n in [-126, 127].
+    let n = n.clamp(-126, 127);
+    let scale = f32::from_bits(((n + 127) as u32) << 23);
+    p * scale
+}
+
+/// The logistic function `1 / (1 + e^{−x})` in pure `f32`, within [`SIGMOID_MAX_ERROR`] of the
+/// exact value; `x` is clamped to `[-30, 30]` (beyond, the exact value is within 10⁻¹³ of 0 or
+/// 1). NaN gives NaN.
+pub fn sigmoid(x: f32) -> f32 {
+    if x.is_nan() {
+        return f32::NAN;
+    }
+    let x = x.clamp(-30.0, 30.0);
+    1.0 / (1.0 + exp_approx(-x))
+}
+
+/// `Σ w_i x_i` with eight interleaved accumulators and a fixed summation tree.
+#[inline]
+pub fn dot<const N: usize>(w: &[f32; N], x: &[f32; N]) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let mut wc = w.chunks_exact(8);
+    let mut xc = x.chunks_exact(8);
+    for (a, b) in (&mut wc).zip(&mut xc) {
+        for k in 0..8 {
+            acc[k] += a[k] * b[k];
+        }
+    }
+    let mut tail = 0.0f32;
+    for (a, b) in wc.remainder().iter().zip(xc.remainder()) {
+        tail += a * b;
+    }
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7])) + tail
+}
+
+/// A fully connected layer: `out_j = Σ_i weight[j][i]·x_i + bias[j]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dense<const I: usize, const O: usize> {
+    /// Weights, one row per output.
+    pub weight: [[f32; I]; O],
+    /// Biases.
+    pub bias: [f32; O],
+}
+
+impl<const I: usize, const O: usize> Dense<I, O> {
+    /// All-zero weights and biases.
+    pub const ZERO: Self = Dense {
+        weight: [[0.0; I]; O],
+        bias: [0.0; O],
+    };
+
+    /// `sigmoid(W·x + b)` into `out`.
+    #[inline]
+    pub fn forward_sigmoid(&self, x: &[f32; I], out: &mut [f32; O]) {
+        for ((o, row), b) in out.iter_mut().zip(&self.weight).zip(&self.bias) {
+            *o = sigmoid(dot(row, x) + b);
+        }
+    }
+
+    /// True when every weight and bias is finite.
+    pub fn is_finite(&self) -> bool {
+        self.weight.iter().flatten().all(|w| w.is_finite())
+            && self.bias.iter().all(|b| b.is_finite())
+    }
+}
+
+/// Sizes of one layer, `(inputs, outputs)`.
+pub type Shape = (usize, usize);
+
+/// The thesis's network: `I` inputs, sigmoid hidden layers of `H1` and `H2` units, one sigmoid
+/// output. Memory: `4·(I·H1 + H1 + H1·H2 + H2 + H2 + 1)` bytes ([`Mlp::BYTES`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mlp<const I: usize, const H1: usize, const H2: usize> {
+    /// Input to first hidden layer.
+    pub l1: Dense<I, H1>,
+    /// First to second hidden layer.
+    pub l2: Dense<H1, H2>,
+    /// Second hidden layer to the output.
+    pub out: Dense<H2, 1>,
+}
+
+impl<const I: usize, const H1: usize, const H2: usize> Mlp<I, H1, H2> {
+    /// All-zero network (outputs 0.5 for every input).
+    pub const ZERO: Self = Mlp {
+        l1: Dense::ZERO,
+        l2: Dense::ZERO,
+        out: Dense::ZERO,
+    };
+    /// The layer shapes, input side first.
+    pub const SHAPES: [Shape; 3] = [(I, H1), (H1, H2), (H2, 1)];
+    /// Parameters (weights and biases).
+    pub const PARAMS: usize = I * H1 + H1 + H1 * H2 + H2 + H2 + 1;
+    /// Bytes of the parameters as `f32`.
+    pub const BYTES: usize = 4 * Self::PARAMS;
+
+    /// The output for one input window, in `[0, 1]` (NaN if the input holds NaN).
+    pub fn score(&self, x: &[f32; I]) -> f32 {
+        let mut h1 = [0.0f32; H1];
+        let mut h2 = [0.0f32; H2];
+        let mut o = [0.0f32; 1];
+        self.l1.forward_sigmoid(x, &mut h1);
+        self.l2.forward_sigmoid(&h1, &mut h2);
+        self.out.forward_sigmoid(&h2, &mut o);
+        o[0]
+    }
+
+    /// True when every parameter is finite.
+    pub fn is_finite(&self) -> bool {
+        self.l1.is_finite() && self.l2.is_finite() && self.out.is_finite()
+    }
+}
+
+/// Anything that scores an input window of `I` values: the f32 [`Mlp`] and the fixed-point
+/// [`fixed::MlpQ15`]. Outputs lie in `[0, 1]`; NaN means "no vote".
+pub trait Network<const I: usize> {
+    /// The output for one input window.
+    fn score(&self, x: &[f32; I]) -> f32;
+}
+
+impl<const I: usize, const H1: usize, const H2: usize> Network<I> for Mlp<I, H1, H2> {
+    fn score(&self, x: &[f32; I]) -> f32 {
+        Mlp::score(self, x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exp_and_sigmoid_within_stated_bounds() {
+        let (mut worst_exp, mut worst_sig) = (0.0f64, 0.0f64);
+        let n = 4_000_000;
+        for i in 0..=n {
+            let x = -87.0 + 175.0 * (i as f64 / n as f64);
+            let xf = x as f32;
+            let e = exp_approx(xf) as f64;
+            let exact = (xf as f64).exp();
+            worst_exp = worst_exp.max(((e - exact) / exact).abs());
+            let s = sigmoid(xf) as f64;
+            let exact_s = 1.0 / (1.0 + (-(xf as f64)).exp());
+            worst_sig = worst_sig.max((s - exact_s).abs());
+        }
+        assert!(worst_exp < EXP_MAX_REL_ERROR as f64, "exp {worst_exp:e}");
+        assert!(
+            worst_sig < SIGMOID_MAX_ERROR as f64,
+            "sigmoid {worst_sig:e}"
+        );
+        // the measured figures quoted in the docs
+        assert!(worst_exp < 3e-7, "exp {worst_exp:e}");
+        assert!(worst_sig < 2e-7, "sigmoid {worst_sig:e}");
+        assert!(sigmoid(f32::NAN).is_nan());
+        assert_eq!(sigmoid(f32::INFINITY), 1.0);
+        assert!(sigmoid(f32::NEG_INFINITY) < 1e-12);
+        assert!((0.0..=1.0).contains(&sigmoid(1e30)));
+    }
+
+    #[test]
+    fn dot_matches_plain_sum_closely() {
+        let w: [f32; 19] = core::array::from_fn(|i| (i as f32 * 0.37).sin());
+        let x: [f32; 19] = core::array::from_fn(|i| (i as f32 * 1.1).cos());
+        let plain: f64 = w
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| (*a as f64) * (*b as f64))
+            .sum();
+        assert!((dot(&w, &x) as f64 - plain).abs() < 1e-5);
+    }
+
+    #[test]
+    fn zero_network_outputs_one_half_and_nan_propagates() {
+        let m = Mlp::<4, 3, 2>::ZERO;
+        assert_eq!(m.score(&[1.0, 2.0, 3.0, 4.0]), 0.5);
+        let mut m2 = m.clone();
+        m2.l1.weight[0][0] = 1.0;
+        m2.l2.weight[0][0] = 1.0;
+        m2.out.weight[0][0] = 1.0;
+        assert!(m2.score(&[f32::NAN, 0.0, 0.0, 0.0]).is_nan());
+        assert_eq!(Mlp::<4, 3, 2>::PARAMS, 4 * 3 + 3 + 3 * 2 + 2 + 2 + 1);
+    }
+}
