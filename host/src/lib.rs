@@ -8,10 +8,23 @@
 //!   when they are missing.
 //! - [`msrc12`]: the one loader of MSRC-12 Kinect recordings (`.csv`, `.csv.gz`, `.tagstream`).
 //! - [`torso`]: arm points of a skeleton in the kinematic base frame of each arm.
+//! - [`features`]: pose features of skeletons (IK angles, yaw, hands, legs, velocities) and
+//!   labelled sequences; [`recording`]: the plain `.gcrec` format for users' own gestures.
+//! - [`train`]: phase labels, window samples, the thesis's and the better optimiser;
+//!   [`model`]: model folders, threshold selection, causal runs; [`eval`]: the event-matching
+//!   protocol; [`plot`]: loss curves; [`recognize_cmd`]: the `train`, `eval`, `cv`, `bench`
+//!   and `export-recording` commands.
 //! - [`vectors`]: the generator of the shared test vectors (`gesticam vectors generate`).
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
 pub mod data;
+pub mod eval;
+pub mod features;
+pub mod model;
 pub mod msrc12;
+pub mod plot;
+pub mod recognize_cmd;
+pub mod recording;
 pub mod torso;
+pub mod train;
 pub mod vectors;

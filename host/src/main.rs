@@ -21,6 +21,16 @@ enum Command {
         #[command(subcommand)]
         action: VectorsAction,
     },
+    /// Trains the gesture networks (thesis or better configuration) and writes a model folder.
+    Train(gesticam_host::recognize_cmd::TrainArgs),
+    /// Evaluates a model frame by frame with the event-matching protocol.
+    Eval(gesticam_host::recognize_cmd::EvalArgs),
+    /// Leave-subjects-out cross-validation of configurations and ablations.
+    Cv(gesticam_host::recognize_cmd::CvArgs),
+    /// Times the networks and the recogniser per frame.
+    Bench(gesticam_host::recognize_cmd::BenchArgs),
+    /// Writes MSRC-12 sequences as gesticam recordings (.gcrec).
+    ExportRecording(gesticam_host::recognize_cmd::ExportArgs),
 }
 
 #[derive(Subcommand)]
@@ -31,6 +41,9 @@ enum VectorsAction {
         #[arg(long, default_value = "tests/vectors/core.gcv")]
         out: PathBuf,
     },
+    /// Writes vectors of a trained model over recorded MSRC-12 feature sequences (for the
+    /// emulated board: `GESTICAM_VECTORS=<out> cargo run -p gesticam-firmware-sim ...`).
+    GenerateTrained(gesticam_host::recognize_cmd::TrainedVectorsArgs),
     /// Recomputes every vector with this host build and compares bit for bit.
     Check {
         /// The vector file.
@@ -42,6 +55,11 @@ enum VectorsAction {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Train(a) => gesticam_host::recognize_cmd::train(&a)?,
+        Command::Eval(a) => gesticam_host::recognize_cmd::eval(&a)?,
+        Command::Cv(a) => gesticam_host::recognize_cmd::cv(&a)?,
+        Command::Bench(a) => gesticam_host::recognize_cmd::bench(&a)?,
+        Command::ExportRecording(a) => gesticam_host::recognize_cmd::export(&a)?,
         Command::Vectors { action } => match action {
             VectorsAction::Generate { out } => {
                 let bytes = gesticam_host::vectors::generate()
@@ -56,6 +74,7 @@ fn main() -> Result<()> {
                     out.display()
                 );
             }
+            VectorsAction::GenerateTrained(a) => gesticam_host::recognize_cmd::trained_vectors(&a)?,
             VectorsAction::Check { file } => {
                 let bytes =
                     std::fs::read(&file).with_context(|| format!("reading {}", file.display()))?;

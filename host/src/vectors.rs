@@ -7,9 +7,13 @@
 //! all compare against the same bytes.
 
 use gesticam_core::camera::{Distortion, Intrinsics};
+use gesticam_core::gate::GateConfig;
+use gesticam_core::gestures::{DeciderConfig, Hand, HandRule, PoseNorm, Role};
 use gesticam_core::kinematics::ArmLengths;
+use gesticam_core::mlp::blob;
+use gesticam_core::mlp::fixed::quantize;
 use gesticam_core::vectors::{
-    self, Group, HEADER_LEN, VectorError, Writer, camera, kinematics, particles,
+    self, Group, HEADER_LEN, VectorError, Writer, camera, kinematics, particles, recog,
 };
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
@@ -230,6 +234,192 @@ pub fn generate() -> Result<Vec<u8>, VectorError> {
         particles::encode(w, 1, &[], [0.1; 3], true)
     })?;
 
+    recog_synthetic(&mut b, &mut rng)?;
+
+    b.finish()
+}
+
+/// A seeded random board network (weights uniform in ±2.4/(fan-in+1), the thesis's
+/// initialisation, scaled up so outputs spread over (0, 1)).
+fn random_board_net(rng: &mut Pcg32) -> Box<recog::BoardNet> {
+    let mut m = Box::new(recog::BoardNet::ZERO);
+    let a1 = 3.0 * 2.4 / (recog::INPUT as f32 + 1.0);
+    m.l1.weight
+        .iter_mut()
+        .flatten()
+        .chain(m.l1.bias.iter_mut())
+        .for_each(|w| *w = uniform(rng, -a1, a1) * 4.0);
+    m.l2.weight
+        .iter_mut()
+        .flatten()
+        .chain(m.l2.bias.iter_mut())
+        .for_each(|w| *w = uniform(rng, -0.4, 0.4));
+    m.out
+        .weight
+        .iter_mut()
+        .flatten()
+        .chain(m.out.bias.iter_mut())
+        .for_each(|w| *w = uniform(rng, -0.5, 0.5));
+    m
+}
+
+fn blobs_of(m: &recog::BoardNet) -> Result<(Vec<u8>, Vec<u8>), VectorError> {
+    let mut q = Box::new(recog::BoardNetQ::ZERO);
+    quantize(m, &mut q).map_err(|_| VectorError::BadInput)?;
+    let mut buf = vec![0u8; 1 << 16];
+    let n = blob::write_f32(m, &mut buf).map_err(|_| VectorError::OutputFull)?;
+    let f = buf[..n].to_vec();
+    let n = blob::write_q15(&q, &mut buf).map_err(|_| VectorError::OutputFull)?;
+    Ok((f, buf[..n].to_vec()))
+}
+
+/// Synthetic vectors of the recognition groups: seeded random networks, random and extreme
+/// windows, a synthetic pose sequence with gaps and NaN, and refused blobs (another shape,
+/// another version, truncated).
+fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> {
+    let nets: Vec<Box<recog::BoardNet>> = (0..3).map(|_| random_board_net(rng)).collect();
+    let mut windows: Vec<[f32; recog::INPUT]> = (0..24)
+        .map(|_| std::array::from_fn(|_| uniform(rng, -3.0, 3.0)))
+        .collect();
+    windows.push([8.0; recog::INPUT]);
+    windows.push([-8.0; recog::INPUT]);
+    windows.push([0.0; recog::INPUT]);
+    let mut nan = [0.5f32; recog::INPUT];
+    nan[7] = f32::NAN;
+    windows.push(nan);
+    let blobs: Vec<(Vec<u8>, Vec<u8>)> =
+        nets.iter().map(|n| blobs_of(n)).collect::<Result<_, _>>()?;
+    for (f, q) in &blobs {
+        b.add(Group::MlpF32, |w| recog::encode_f32(w, f, &windows))?;
+        b.add(Group::MlpInt16, |w| recog::encode_q15(w, f, q, &windows))?;
+    }
+    // refused blobs: another shape, another version, truncated, int16 given as f32
+    let mut small = gesticam_core::mlp::Mlp::<10, 25, 90>::ZERO;
+    small.l1.bias[0] = 1.0;
+    let mut buf = vec![0u8; 1 << 16];
+    let n = blob::write_f32(&small, &mut buf).map_err(|_| VectorError::OutputFull)?;
+    let other_shape = buf[..n].to_vec();
+    let mut other_version = blobs[0].0.clone();
+    other_version[4] = 2;
+    let truncated = blobs[0].0[..blobs[0].0.len() / 2].to_vec();
+    for bad in [&other_shape, &other_version, &truncated, &blobs[0].1] {
+        b.add(Group::MlpF32, |w| recog::encode_f32(w, bad, &windows[..2]))?;
+    }
+    // a synthetic pose sequence: slow and fast sinusoids, a gap, a NaN pose, a jump
+    let frames: Vec<Option<[f32; recog::FEATURES]>> = (0..160)
+        .map(|t| {
+            if (60..64).contains(&t) {
+                return None;
+            }
+            let speed = if t < 80 { 0.05 } else { 0.15 };
+            let mut f: [f32; recog::FEATURES] =
+                std::array::from_fn(|k| ((t as f32) * speed + k as f32 * 0.4).sin() * 2.0);
+            if t == 100 {
+                f[3] = f32::NAN;
+            }
+            if t == 120 {
+                f[0] = 40.0;
+            }
+            Some(f)
+        })
+        .collect();
+    let roles = [
+        Role::Gesture {
+            gesture: 0,
+            hand: Hand::Body,
+        },
+        Role::Gesture {
+            gesture: 4,
+            hand: Hand::Left,
+        },
+        Role::Preparation,
+    ];
+    for fixed in [false, true] {
+        let settings = recog::RecogSettings {
+            fixed,
+            gate: GateConfig {
+                lower: 0.3,
+                upper: 6.0,
+                idle_frames: 10,
+                min_interval_frames: 1,
+            },
+            norm: PoseNorm::IDENTITY,
+            decider: DeciderConfig {
+                threshold: [0.6; recog::GESTURES],
+                refractory_frames: 5,
+                use_phase: fixed,
+                rule: [HandRule::Either; recog::GESTURES],
+            },
+        };
+        let nb: Vec<(Role, &[u8])> = roles
+            .iter()
+            .zip(&blobs)
+            .map(|(r, (f, q))| (*r, if fixed { &q[..] } else { &f[..] }))
+            .collect();
+        b.add(Group::Gestures, |w| {
+            recog::encode_gestures(w, &settings, &nb, &frames)
+        })?;
+    }
+    // a role naming a gesture out of range is refused by the recogniser
+    let settings = recog::RecogSettings {
+        fixed: false,
+        gate: GateConfig::default(),
+        norm: PoseNorm::IDENTITY,
+        decider: DeciderConfig {
+            threshold: [0.5; recog::GESTURES],
+            refractory_frames: 5,
+            use_phase: false,
+            rule: [HandRule::Either; recog::GESTURES],
+        },
+    };
+    let bad_role = [(
+        Role::Gesture {
+            gesture: 40,
+            hand: Hand::Body,
+        },
+        &blobs[0].0[..],
+    )];
+    b.add(Group::Gestures, |w| {
+        recog::encode_gestures(w, &settings, &bad_role, &frames[..10])
+    })
+}
+
+/// Vectors of a trained model over recorded sequences (not committed: they depend on the
+/// model and on MSRC-12 data): for every network `mlp.f32` and `mlp.int16` on `windows`
+/// windows, and the whole recogniser, f32 and int16, on the first `frames` frames of each
+/// sequence. The model must use all features (the board configuration).
+pub fn generate_trained(
+    nets: &[(Role, &recog::BoardNet, &recog::BoardNetQ)],
+    settings: recog::RecogSettings,
+    windows: &[[f32; recog::INPUT]],
+    sequences: &[Vec<Option<[f32; recog::FEATURES]>>],
+) -> Result<Vec<u8>, VectorError> {
+    let mut b = Builder {
+        records: Vec::new(),
+    };
+    let mut blobs = Vec::new();
+    let mut buf = vec![0u8; 1 << 16];
+    for (_, f, q) in nets {
+        let n = blob::write_f32(*f, &mut buf).map_err(|_| VectorError::OutputFull)?;
+        let fb = buf[..n].to_vec();
+        let n = blob::write_q15(*q, &mut buf).map_err(|_| VectorError::OutputFull)?;
+        blobs.push((fb, buf[..n].to_vec()));
+    }
+    for (fb, qb) in &blobs {
+        b.add(Group::MlpF32, |w| recog::encode_f32(w, fb, windows))?;
+        b.add(Group::MlpInt16, |w| recog::encode_q15(w, fb, qb, windows))?;
+    }
+    for fixed in [false, true] {
+        let s = recog::RecogSettings { fixed, ..settings };
+        let nb: Vec<(Role, &[u8])> = nets
+            .iter()
+            .zip(&blobs)
+            .map(|((r, _, _), (f, q))| (*r, if fixed { &q[..] } else { &f[..] }))
+            .collect();
+        for seq in sequences {
+            b.add(Group::Gestures, |w| recog::encode_gestures(w, &s, &nb, seq))?;
+        }
+    }
     b.finish()
 }
 

@@ -5,7 +5,7 @@
 //! blob = postcard(BlobHeader) ++ data[data_len]
 //! BlobHeader { magic "GCNN", version u16, format u8 (0 f32, 1 int16),
 //!              shapes [(inputs u32, outputs u32); 3], frac_bits [u8; 3], bound f32, data_len u32 }
-//! data (per layer, input side first): weights row-major (one row per output), then biases;
+//! data (per layer, input side first): weights input-major (for each input, its O weights), then biases;
 //!      f32 → f32 LE each; int16 → i16 LE weights, i32 LE biases
 //! ```
 //!
@@ -217,7 +217,7 @@ impl Out<'_> {
 
 fn f32_layer<const I: usize, const O: usize>(
     c: &mut Cursor<'_>,
-    w: &mut [[f32; I]; O],
+    w: &mut [[f32; O]; I],
     b: &mut [f32; O],
 ) -> bool {
     let mut ok = true;
@@ -357,7 +357,7 @@ pub fn write_q15<const I: usize, const H1: usize, const H2: usize>(
 
 fn q_layer<const I: usize, const O: usize>(
     c: &mut Cursor<'_>,
-    w: &mut [[i16; I]; O],
+    w: &mut [[i16; O]; I],
     b: &mut [i32; O],
 ) {
     for x in w.iter_mut().flatten() {

@@ -6,8 +6,8 @@
 //!
 //! Guarantees:
 //! - Inputs are clamped to `[-8, 8]` (the recogniser clamps standardised features to the same
-//!   range for both paths). [`MlpQ15::score`] then never overflows: a product of two `i16` fits
-//!   `i32` and at most `2^32` of them fit the `i64` accumulator.
+//!   range for both paths). [`MlpQ15::score`] never overflows: a product of two `i16` fits
+//!   `i32` and the `i64` accumulator holds 2³³ of them.
 //! - **Error bound**: for every input in `[-8, 8]^I`, `|q.score(x) − f.score(x)| ≤
 //!   q.bound` where `f` is the f32 network it was quantised from. [`quantize`] computes the
 //!   bound by propagating, layer by layer and unit by unit, the weight and bias rounding (known
@@ -58,12 +58,15 @@ impl fmt::Display for QuantError {
 
 impl core::error::Error for QuantError {}
 
-/// A quantised layer: `weight_q[j][i] / 2^weight_frac_bits` ≈ the weight; the bias is stored
-/// in the accumulator's scale `2^(weight_frac_bits + input_frac_bits)`.
+/// A quantised layer: `weight_q[i][j] / 2^weight_frac_bits` ≈ the weight from input `i` to
+/// output `j` (input-major like [`Dense`]); the bias is stored in the accumulator's scale
+/// `2^(weight_frac_bits + input_frac_bits)`. Products of two `i16` fit `i32`; they are summed
+/// in an `i64` accumulator (one SMLAL per weight on the Cortex-M4), which no layer of fewer
+/// than 2³² inputs can overflow.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DenseQ<const I: usize, const O: usize> {
-    /// Weights, one row per output.
-    pub weight_q: [[i16; I]; O],
+    /// Weights, one row per input.
+    pub weight_q: [[i16; O]; I],
     /// Biases in the accumulator's scale.
     pub bias_acc: [i32; O],
     /// Fraction bits of the weights.
@@ -73,35 +76,33 @@ pub struct DenseQ<const I: usize, const O: usize> {
 impl<const I: usize, const O: usize> DenseQ<I, O> {
     /// All zero, 14 fraction bits.
     pub const ZERO: Self = DenseQ {
-        weight_q: [[0; I]; O],
+        weight_q: [[0; O]; I],
         bias_acc: [0; O],
         weight_frac_bits: 14,
     };
 
     /// Pre-activations as f32, given inputs with `in_frac` fraction bits.
     #[inline]
-    fn pre(&self, x: &[i16; I], in_frac: u32, j: usize) -> f32 {
-        let (Some(row), Some(b)) = (self.weight_q.get(j), self.bias_acc.get(j)) else {
-            return f32::NAN;
-        };
-        let mut acc = [0i64; 4];
-        let mut wc = row.chunks_exact(4);
-        let mut xc = x.chunks_exact(4);
-        for (a, c) in (&mut wc).zip(&mut xc) {
-            for k in 0..4 {
-                acc[k] += i64::from(i32::from(a[k]) * i32::from(c[k]));
+    fn pre(&self, x: &[i16; I], in_frac: u32, out: &mut [f32; O]) {
+        let mut acc: [i64; O] = self.bias_acc.map(i64::from);
+        for (xi, row) in x.iter().zip(&self.weight_q) {
+            let xi = i32::from(*xi);
+            for (a, w) in acc.iter_mut().zip(row) {
+                // |product| ≤ 2³⁰, so fewer than 2³³ of them cannot overflow i64
+                *a += i64::from(i32::from(*w) * xi);
             }
         }
-        let mut total = i64::from(*b) + acc[0] + acc[1] + acc[2] + acc[3];
-        for (a, c) in wc.remainder().iter().zip(xc.remainder()) {
-            total += i64::from(i32::from(*a) * i32::from(*c));
+        let scale = pow2_neg(u32::from(self.weight_frac_bits) + in_frac);
+        for (o, a) in out.iter_mut().zip(&acc) {
+            *o = *a as f32 * scale;
         }
-        total as f32 * pow2_neg(u32::from(self.weight_frac_bits) + in_frac)
     }
 
     fn forward_hidden(&self, x: &[i16; I], in_frac: u32, out: &mut [i16; O]) {
-        for (j, o) in out.iter_mut().enumerate() {
-            *o = to_q15(sigmoid(self.pre(x, in_frac, j)));
+        let mut pre = [0.0f32; O];
+        self.pre(x, in_frac, &mut pre);
+        for (o, p) in out.iter_mut().zip(&pre) {
+            *o = to_q15(sigmoid(*p));
         }
     }
 }
@@ -158,9 +159,11 @@ impl<const I: usize, const H1: usize, const H2: usize> MlpQ15<I, H1, H2> {
         let xq: [i16; I] = core::array::from_fn(|i| x.get(i).map_or(0, |&v| quantize_input(v)));
         let mut h1 = [0i16; H1];
         let mut h2 = [0i16; H2];
+        let mut o = [0.0f32; 1];
         self.l1.forward_hidden(&xq, INPUT_FRAC_BITS, &mut h1);
         self.l2.forward_hidden(&h1, ACT_FRAC_BITS, &mut h2);
-        sigmoid(self.out.pre(&h2, ACT_FRAC_BITS, 0))
+        self.out.pre(&h2, ACT_FRAC_BITS, &mut o);
+        sigmoid(o[0])
     }
 }
 
@@ -171,8 +174,8 @@ impl<const I: usize, const H1: usize, const H2: usize> Network<I> for MlpQ15<I, 
 }
 
 /// Quantises one layer; `in_frac` is the input's fraction bits, `xmax` bounds `|input|`,
-/// `e_in` the per-input error already present. Writes the per-output pre-activation error bound
-/// into `e_pre`.
+/// `e_in` the per-input error already present. Writes the per-output pre-activation error
+/// bound into `e_pre`.
 fn quantize_layer<const I: usize, const O: usize>(
     d: &Dense<I, O>,
     layer: u8,
@@ -189,49 +192,57 @@ fn quantize_layer<const I: usize, const O: usize>(
         .weight
         .iter()
         .flatten()
-        .fold(0.0f32, |m, w| m.max(w.abs()));
-    let bmax = d.bias.iter().fold(0.0f32, |m, b| m.max(b.abs()));
-    // Largest s with wmax·2^s ≤ 32767 and bmax·2^(s+in_frac) ≤ 2^31 − 1.
+        .fold(0.0f32, |m, w| m.max(w.abs())) as f64;
+    // Largest s ≤ 30 with every weight in i16 and every bias in i32.
     let mut s: i32 = 30;
-    while s >= 0
-        && ((wmax as f64) * libm::exp2(s as f64) > 32767.0
-            || (bmax as f64) * libm::exp2((s + in_frac as i32) as f64) > 2_147_483_647.0)
-    {
+    loop {
+        if s < 0 {
+            return Err(QuantError::Range { layer });
+        }
+        let ws = libm::exp2(s as f64);
+        let bs = libm::exp2((s + in_frac as i32) as f64);
+        let fits = libm::round(wmax * ws) <= 32767.0
+            && d.bias
+                .iter()
+                .all(|&b| libm::round(b as f64 * bs).abs() <= i32::MAX as f64);
+        if fits {
+            break;
+        }
         s -= 1;
-    }
-    if s < 0 {
-        return Err(QuantError::Range { layer });
     }
     q.weight_frac_bits = s as u8;
     let ws = libm::exp2(s as f64);
     let bs = libm::exp2((s + in_frac as i32) as f64);
     let eps32 = libm::exp2(-24.0);
-    for j in 0..O {
-        let (Some(row), Some(qrow), Some(&b), Some(qb), Some(ep)) = (
-            d.weight.get(j),
-            q.weight_q.get_mut(j),
-            d.bias.get(j),
-            q.bias_acc.get_mut(j),
-            e_pre.get_mut(j),
-        ) else {
-            continue;
-        };
-        let mut err = 0.0f64;
-        let mut mag = 0.0f64;
-        for ((&w, wq), &ei) in row.iter().zip(qrow.iter_mut()).zip(e_in) {
+    let mut err = [0.0f64; O];
+    let mut mag = [0.0f64; O];
+    for ((row, qrow), &ei) in d.weight.iter().zip(q.weight_q.iter_mut()).zip(e_in) {
+        for (j, (&w, wq)) in row.iter().zip(qrow.iter_mut()).enumerate() {
             let wq_i = libm::round(w as f64 * ws).clamp(-32768.0, 32767.0);
             *wq = wq_i as i16;
             let dw = (w as f64 - wq_i / ws).abs();
-            err += (w as f64).abs() * ei + dw * (xmax + ei);
-            mag += (w as f64).abs() * xmax;
+            if let (Some(e), Some(m)) = (err.get_mut(j), mag.get_mut(j)) {
+                *e += (w as f64).abs() * ei + dw * (xmax + ei);
+                *m += (w as f64).abs() * xmax;
+            }
         }
-        let bq = libm::round(b as f64 * bs).clamp(-2_147_483_648.0, 2_147_483_647.0);
+    }
+    for j in 0..O {
+        let (Some(&b), Some(qb), Some(ep), Some(&e), Some(&m)) = (
+            d.bias.get(j),
+            q.bias_acc.get_mut(j),
+            e_pre.get_mut(j),
+            err.get(j),
+            mag.get(j),
+        ) else {
+            continue;
+        };
+        let bq = libm::round(b as f64 * bs).clamp(-2_147_483_647.0, 2_147_483_647.0);
         *qb = bq as i32;
-        err += (b as f64 - bq / bs).abs();
-        mag += (b as f64).abs();
-        // f32 rounding of the reference dot product and of the accumulator conversion.
-        err += ((I + 2) as f64) * eps32 * (mag + err);
-        *ep = err;
+        let e = e + (b as f64 - bq / bs).abs();
+        let m = m + (b as f64).abs();
+        // f32 rounding of the reference's sum (I + 1 roundings) and of the i32 → f32 conversion.
+        *ep = e + ((I + 2) as f64) * eps32 * (m + e);
     }
     Ok(())
 }

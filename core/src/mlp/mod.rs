@@ -9,8 +9,9 @@
 //!   (no `libm`, no `f64`), so the host and the Cortex-M4F give **bit-identical** outputs.
 //!   [`sigmoid`] is within [`SIGMOID_MAX_ERROR`] of the exact logistic function (tested on a
 //!   dense grid against `f64`).
-//! - Dot products use eight interleaved accumulators summed in a fixed tree, which the host
-//!   compiler vectorises and the board runs scalar — the same operations in the same order.
+//! - Each output's sum runs over the inputs in order; the loops are laid out (input-major
+//!   weights, branch-free sigmoid) so that the host compiler vectorises across outputs and the
+//!   board runs them scalar — the same operations in the same order either way.
 //!
 //! Inference knows no serialisation: weight blobs are read and written only by [`blob`]; the
 //! int16 fixed-point path with its error bound is [`fixed`].
@@ -29,68 +30,44 @@ pub const EXP_MAX_REL_ERROR: f32 = 1.0e-6;
 
 /// `e^x` in pure `f32`: `x = n·ln2 + r` with `|r| ≤ ln2/2`, a degree-6 Taylor polynomial for
 /// `e^r`, and `2^n` assembled from its bits. Inputs are clamped to `[-87, 88]`; NaN gives NaN.
+/// Branch-free (rounding by the `1.5·2²³` trick), so the host compiler vectorises it.
 pub fn exp_approx(x: f32) -> f32 {
-    if x.is_nan() {
-        return f32::NAN;
-    }
-    let x = x.clamp(-87.0, 88.0);
     const LOG2E: f32 = core::f32::consts::LOG2_E;
     // ln 2 split so that n·LN2_HI is exact for |n| ≤ 128.
     const LN2_HI: f32 = 0.693_145_75;
     const LN2_LO: f32 = 1.428_606_8e-6;
-    let t = x * LOG2E;
-    let n = if t >= 0.0 {
-        (t + 0.5) as i32
-    } else {
-        (t - 0.5) as i32
-    };
-    let nf = n as f32;
+    // Adding 1.5·2²³ rounds |t| < 2²² to the nearest integer, which then sits in the low
+    // mantissa bits: bits = 0x4B40_0000 + n.
+    const ROUND: f32 = 12_582_912.0;
+    let x = x.clamp(-87.0, 88.0);
+    let shifted = x * LOG2E + ROUND;
+    let nf = shifted - ROUND;
     let r = (x - nf * LN2_HI) - nf * LN2_LO;
     // e^r ≈ 1 + r + r²/2 + … + r⁶/720 (Horner).
     let p = 1.0
         + r * (1.0
             + r * (0.5
                 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
-    // 2^n for n in [-126, 127] from the exponent bits; the clamp above keeps n in [-126, 127].
-    let n = n.clamp(-126, 127);
-    let scale = f32::from_bits(((n + 127) as u32) << 23);
-    p * scale
+    // 2^n from the exponent bits; the clamp above keeps n in [-126, 127].
+    let n = shifted.to_bits().wrapping_sub(0x4B40_0000) as i32;
+    let e = (n + 127).clamp(1, 254) as u32;
+    p * f32::from_bits(e << 23)
 }
 
 /// The logistic function `1 / (1 + e^{−x})` in pure `f32`, within [`SIGMOID_MAX_ERROR`] of the
 /// exact value; `x` is clamped to `[-30, 30]` (beyond, the exact value is within 10⁻¹³ of 0 or
 /// 1). NaN gives NaN.
 pub fn sigmoid(x: f32) -> f32 {
-    if x.is_nan() {
-        return f32::NAN;
-    }
-    let x = x.clamp(-30.0, 30.0);
-    1.0 / (1.0 + exp_approx(-x))
+    1.0 / (1.0 + exp_approx(-x.clamp(-30.0, 30.0)))
 }
 
-/// `Σ w_i x_i` with eight interleaved accumulators and a fixed summation tree.
-#[inline]
-pub fn dot<const N: usize>(w: &[f32; N], x: &[f32; N]) -> f32 {
-    let mut acc = [0.0f32; 8];
-    let mut wc = w.chunks_exact(8);
-    let mut xc = x.chunks_exact(8);
-    for (a, b) in (&mut wc).zip(&mut xc) {
-        for k in 0..8 {
-            acc[k] += a[k] * b[k];
-        }
-    }
-    let mut tail = 0.0f32;
-    for (a, b) in wc.remainder().iter().zip(xc.remainder()) {
-        tail += a * b;
-    }
-    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7])) + tail
-}
-
-/// A fully connected layer: `out_j = Σ_i weight[j][i]·x_i + bias[j]`.
+/// A fully connected layer: `out_j = bias[j] + Σ_i weight[i][j]·x_i`, summed in order of `i`.
+/// Weights are stored input-major (one row of `O` weights per input), so the inner loop runs
+/// over independent outputs: the host vectorises it without reordering any sum.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dense<const I: usize, const O: usize> {
-    /// Weights, one row per output.
-    pub weight: [[f32; I]; O],
+    /// Weights, one row per input: `weight[i][j]` connects input `i` to output `j`.
+    pub weight: [[f32; O]; I],
     /// Biases.
     pub bias: [f32; O],
 }
@@ -98,15 +75,21 @@ pub struct Dense<const I: usize, const O: usize> {
 impl<const I: usize, const O: usize> Dense<I, O> {
     /// All-zero weights and biases.
     pub const ZERO: Self = Dense {
-        weight: [[0.0; I]; O],
+        weight: [[0.0; O]; I],
         bias: [0.0; O],
     };
 
-    /// `sigmoid(W·x + b)` into `out`.
+    /// `sigmoid(b + Σ_i W[i]·x_i)` into `out`.
     #[inline]
     pub fn forward_sigmoid(&self, x: &[f32; I], out: &mut [f32; O]) {
-        for ((o, row), b) in out.iter_mut().zip(&self.weight).zip(&self.bias) {
-            *o = sigmoid(dot(row, x) + b);
+        *out = self.bias;
+        for (xi, row) in x.iter().zip(&self.weight) {
+            for (o, w) in out.iter_mut().zip(row) {
+                *o += w * xi;
+            }
+        }
+        for o in out.iter_mut() {
+            *o = sigmoid(*o);
         }
     }
 
@@ -170,6 +153,12 @@ pub trait Network<const I: usize> {
     fn score(&self, x: &[f32; I]) -> f32;
 }
 
+impl<const I: usize, T: Network<I> + ?Sized> Network<I> for &T {
+    fn score(&self, x: &[f32; I]) -> f32 {
+        (**self).score(x)
+    }
+}
+
 impl<const I: usize, const H1: usize, const H2: usize> Network<I> for Mlp<I, H1, H2> {
     fn score(&self, x: &[f32; I]) -> f32 {
         Mlp::score(self, x)
@@ -206,18 +195,6 @@ mod tests {
         assert_eq!(sigmoid(f32::INFINITY), 1.0);
         assert!(sigmoid(f32::NEG_INFINITY) < 1e-12);
         assert!((0.0..=1.0).contains(&sigmoid(1e30)));
-    }
-
-    #[test]
-    fn dot_matches_plain_sum_closely() {
-        let w: [f32; 19] = core::array::from_fn(|i| (i as f32 * 0.37).sin());
-        let x: [f32; 19] = core::array::from_fn(|i| (i as f32 * 1.1).cos());
-        let plain: f64 = w
-            .iter()
-            .zip(&x)
-            .map(|(a, b)| (*a as f64) * (*b as f64))
-            .sum();
-        assert!((dot(&w, &x) as f64 - plain).abs() < 1e-5);
     }
 
     #[test]

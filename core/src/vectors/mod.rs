@@ -25,6 +25,7 @@ use core::fmt;
 pub mod camera;
 pub mod kinematics;
 pub mod particles;
+pub mod recog;
 
 /// Magic bytes of a vector file.
 pub const MAGIC: [u8; 4] = *b"GCVT";
@@ -84,16 +85,25 @@ pub enum Group {
     KinematicsInverse = 4,
     /// Normalise, ESS, resampling and jitter of a particle set.
     Particles = 5,
+    /// f32 gesture-network inference from a postcard blob.
+    MlpF32 = 20,
+    /// int16 gesture-network inference beside f32, with the stated error bound checked.
+    MlpInt16 = 21,
+    /// The whole gesture recogniser (gate, window, networks, decisions) over a pose sequence.
+    Gestures = 22,
 }
 
 impl Group {
     /// Every group, in file order.
-    pub const ALL: [Group; 5] = [
+    pub const ALL: [Group; 8] = [
         Group::CameraProject,
         Group::CameraUnproject,
         Group::KinematicsForward,
         Group::KinematicsInverse,
         Group::Particles,
+        Group::MlpF32,
+        Group::MlpInt16,
+        Group::Gestures,
     ];
     /// The group's id in the file.
     pub const fn id(self) -> u16 {
@@ -111,6 +121,9 @@ impl Group {
             Group::KinematicsForward => "kinematics.forward",
             Group::KinematicsInverse => "kinematics.inverse",
             Group::Particles => "particles",
+            Group::MlpF32 => "mlp.f32",
+            Group::MlpInt16 => "mlp.int16",
+            Group::Gestures => "gestures",
         }
     }
 }
@@ -126,6 +139,9 @@ pub fn compute(group: u16, input: &[u8], out: &mut [u8]) -> Result<usize, Vector
         Group::KinematicsForward => kinematics::compute_forward(&mut r, &mut w)?,
         Group::KinematicsInverse => kinematics::compute_inverse(&mut r, &mut w)?,
         Group::Particles => particles::compute(&mut r, &mut w)?,
+        Group::MlpF32 => recog::compute_f32(&mut r, &mut w)?,
+        Group::MlpInt16 => recog::compute_q15(&mut r, &mut w)?,
+        Group::Gestures => recog::compute_gestures(&mut r, &mut w)?,
     }
     if !r.is_empty() {
         return Err(VectorError::BadInput);

@@ -1,0 +1,254 @@
+//! The evaluation protocol: events `(frame, gesture)` against ground-truth action points.
+//!
+//! An event matches a tag when the gestures are equal and they are at most [`TOLERANCE`] frames
+//! (0.5 s) apart; matching is greedy by smallest distance (ties: earlier event, then earlier
+//! tag), each tag and each event matched at most once. Per gesture: precision, recall, F1 from
+//! the counts pooled over every sequence given; then macro-F1 over the 12 gestures, micro-F1
+//! from the pooled counts, and macro-F1 over the nine arm gestures G1, G3, G4, G5, G6, G8, G9,
+//! G10, G11. A gesture with no tag and no event has F1 0 (it cannot happen on MSRC-12 folds,
+//! where every subject performs every gesture).
+
+use crate::features::{ARM_GESTURES, GESTURE_NAMES, GESTURES, TagFrame};
+use serde::Serialize;
+
+/// Largest event–tag distance of a match, frames.
+pub const TOLERANCE: usize = 15;
+
+/// Pooled match counts.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Counts {
+    /// Matched events per gesture.
+    pub tp: [u32; GESTURES],
+    /// Unmatched events per gesture.
+    pub fp: [u32; GESTURES],
+    /// Unmatched tags per gesture.
+    pub fn_: [u32; GESTURES],
+    /// `confusion[true][predicted]`: for each tag, the gesture of the nearest event within the
+    /// tolerance (any gesture), column 12 when there is none.
+    pub confusion: [[u32; GESTURES + 1]; GESTURES],
+}
+
+impl Counts {
+    /// Adds another set of counts.
+    pub fn add(&mut self, o: &Counts) {
+        for g in 0..GESTURES {
+            self.tp[g] += o.tp[g];
+            self.fp[g] += o.fp[g];
+            self.fn_[g] += o.fn_[g];
+            for k in 0..=GESTURES {
+                self.confusion[g][k] += o.confusion[g][k];
+            }
+        }
+    }
+}
+
+/// Matches one sequence's events against its tags.
+pub fn match_events(events: &[(usize, u8)], tags: &[TagFrame]) -> Counts {
+    let mut pairs = Vec::new();
+    for (ei, &(ef, eg)) in events.iter().enumerate() {
+        for (ti, t) in tags.iter().enumerate() {
+            let d = ef.abs_diff(t.frame);
+            if eg == t.gesture && d <= TOLERANCE {
+                pairs.push((d, ef, t.frame, ei, ti));
+            }
+        }
+    }
+    pairs.sort_unstable();
+    let mut e_used = vec![false; events.len()];
+    let mut t_used = vec![false; tags.len()];
+    let mut c = Counts::default();
+    for (_, _, _, ei, ti) in pairs {
+        if !e_used[ei] && !t_used[ti] {
+            e_used[ei] = true;
+            t_used[ti] = true;
+            c.tp[events[ei].1 as usize] += 1;
+        }
+    }
+    for (ei, &(_, g)) in events.iter().enumerate() {
+        if !e_used[ei] {
+            c.fp[g as usize] += 1;
+        }
+    }
+    for (ti, t) in tags.iter().enumerate() {
+        if !t_used[ti] {
+            c.fn_[t.gesture as usize] += 1;
+        }
+        let nearest = events
+            .iter()
+            .filter(|(f, _)| f.abs_diff(t.frame) <= TOLERANCE)
+            .min_by_key(|(f, g)| (f.abs_diff(t.frame), *g != t.gesture))
+            .map_or(GESTURES, |(_, g)| *g as usize);
+        c.confusion[t.gesture as usize][nearest] += 1;
+    }
+    c
+}
+
+/// Precision, recall and F1 of one gesture.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Prf {
+    /// Gesture name.
+    pub gesture: String,
+    /// Tags.
+    pub tags: u32,
+    /// Events.
+    pub events: u32,
+    /// Matched.
+    pub matched: u32,
+    /// Precision.
+    pub precision: f64,
+    /// Recall.
+    pub recall: f64,
+    /// F1.
+    pub f1: f64,
+}
+
+/// The scores of an evaluation.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Scores {
+    /// Macro-F1 over the 12 gestures.
+    pub macro_f1: f64,
+    /// Micro-F1 over all events and tags.
+    pub micro_f1: f64,
+    /// Macro-F1 over the nine arm gestures.
+    pub arms_macro_f1: f64,
+    /// Per gesture.
+    pub per_gesture: Vec<Prf>,
+}
+
+fn f1(tp: u32, fp: u32, fn_: u32) -> (f64, f64, f64) {
+    let p = if tp + fp > 0 {
+        tp as f64 / (tp + fp) as f64
+    } else {
+        0.0
+    };
+    let r = if tp + fn_ > 0 {
+        tp as f64 / (tp + fn_) as f64
+    } else {
+        0.0
+    };
+    let f = if tp > 0 { 2.0 * p * r / (p + r) } else { 0.0 };
+    (p, r, f)
+}
+
+/// Scores from pooled counts.
+pub fn scores(c: &Counts) -> Scores {
+    let per: Vec<Prf> = (0..GESTURES)
+        .map(|g| {
+            let (p, r, f) = f1(c.tp[g], c.fp[g], c.fn_[g]);
+            Prf {
+                gesture: GESTURE_NAMES[g].into(),
+                tags: c.tp[g] + c.fn_[g],
+                events: c.tp[g] + c.fp[g],
+                matched: c.tp[g],
+                precision: p,
+                recall: r,
+                f1: f,
+            }
+        })
+        .collect();
+    let (tp, fp, fn_) = (c.tp.iter().sum(), c.fp.iter().sum(), c.fn_.iter().sum());
+    Scores {
+        macro_f1: per.iter().map(|p| p.f1).sum::<f64>() / GESTURES as f64,
+        micro_f1: f1(tp, fp, fn_).2,
+        arms_macro_f1: ARM_GESTURES.iter().map(|&g| per[g].f1).sum::<f64>()
+            / ARM_GESTURES.len() as f64,
+        per_gesture: per,
+    }
+}
+
+/// Macro-F1 over the gestures that have tags (for selection on a few validation subjects).
+pub fn present_macro_f1(c: &Counts) -> f64 {
+    let present: Vec<usize> = (0..GESTURES).filter(|&g| c.tp[g] + c.fn_[g] > 0).collect();
+    if present.is_empty() {
+        return 0.0;
+    }
+    present
+        .iter()
+        .map(|&g| f1(c.tp[g], c.fp[g], c.fn_[g]).2)
+        .sum::<f64>()
+        / present.len() as f64
+}
+
+/// The per-gesture table and the confusion matrix as text.
+pub fn report(s: &Scores, c: &Counts) -> String {
+    use std::fmt::Write;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "{:<20} {:>5} {:>6} {:>7} {:>9} {:>6} {:>6}",
+        "gesture", "tags", "events", "matched", "precision", "recall", "F1"
+    );
+    for p in &s.per_gesture {
+        let _ = writeln!(
+            o,
+            "{:<20} {:>5} {:>6} {:>7} {:>9.3} {:>6.3} {:>6.3}",
+            p.gesture, p.tags, p.events, p.matched, p.precision, p.recall, p.f1
+        );
+    }
+    let _ = writeln!(
+        o,
+        "macro-F1 {:.3}   micro-F1 {:.3}   arms-only macro-F1 {:.3}",
+        s.macro_f1, s.micro_f1, s.arms_macro_f1
+    );
+    let _ = writeln!(
+        o,
+        "\nconfusion (rows: tag; columns: nearest event within {TOLERANCE} frames; '-' none)"
+    );
+    let _ = write!(o, "{:>5}", "");
+    for g in 0..GESTURES {
+        let _ = write!(o, "{:>5}", format!("G{}", g + 1));
+    }
+    let _ = writeln!(o, "{:>5}", "-");
+    for g in 0..GESTURES {
+        let _ = write!(o, "{:>5}", format!("G{}", g + 1));
+        for k in 0..=GESTURES {
+            let _ = write!(o, "{:>5}", c.confusion[g][k]);
+        }
+        let _ = writeln!(o);
+    }
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tag(frame: usize, gesture: u8) -> TagFrame {
+        TagFrame { frame, gesture }
+    }
+
+    #[test]
+    fn greedy_one_to_one_matching() {
+        let tags = [tag(100, 0), tag(120, 0), tag(300, 1)];
+        // event 110 is 10 from both 100 and 120; 118 is nearer 120, so greedy gives
+        // (118,120), then (110,100); 200 matches nothing; 300 of the wrong gesture is an FP
+        let events = [(110, 0), (118, 0), (200, 0), (300, 2)];
+        let c = match_events(&events, &tags);
+        assert_eq!(c.tp[0], 2);
+        assert_eq!(c.fp[0], 1);
+        assert_eq!(c.fp[2], 1);
+        assert_eq!(c.fn_[1], 1);
+        assert_eq!(c.confusion[1][2], 1);
+        assert_eq!(c.confusion[0][0], 2);
+        // exactly 15 frames matches, 16 does not
+        assert_eq!(match_events(&[(115, 0)], &[tag(100, 0)]).tp[0], 1);
+        assert_eq!(match_events(&[(116, 0)], &[tag(100, 0)]).tp[0], 0);
+        // one event cannot match two tags
+        let c = match_events(&[(100, 0)], &[tag(95, 0), tag(105, 0)]);
+        assert_eq!((c.tp[0], c.fn_[0]), (1, 1));
+    }
+
+    #[test]
+    fn f1_aggregates() {
+        let mut c = Counts::default();
+        c.tp[0] = 8;
+        c.fp[0] = 2;
+        c.fn_[0] = 2;
+        let s = scores(&c);
+        assert!((s.per_gesture[0].f1 - 0.8).abs() < 1e-12);
+        assert!((s.macro_f1 - 0.8 / 12.0).abs() < 1e-12);
+        assert!((s.micro_f1 - 0.8).abs() < 1e-12);
+        assert!((s.arms_macro_f1 - 0.8 / 9.0).abs() < 1e-12);
+        assert!((present_macro_f1(&c) - 0.8).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,523 @@
+//! A trained recogniser: its manifest (features, gate, standardisation, network roles,
+//! thresholds), its networks as core blobs (f32 and int16), fitting from labelled sequences, and
+//! running it causally, frame by frame, through `gesticam_core::gestures::Recognizer`.
+//!
+//! On disk a model is a folder: `model.json` (the [`Manifest`]), one `<role>.f32.gcnn` and one
+//! `<role>.q15.gcnn` blob per network (written and read only by `gesticam_core::mlp::blob`),
+//! and `loss.png`. Loading checks the manifest's format version, window and layer sizes, and
+//! each blob's shape, naming the file in every error.
+
+use crate::eval::{Counts, match_events, present_macro_f1};
+use crate::features::{FULL, GESTURES, Sequence, THESIS};
+use crate::train::{
+    Curve, FeatureSet, H1, H2, I_FULL, I_THESIS, TrainConfig, WINDOW, default_rules, fit_norm,
+    project, role_name, train_all, windows,
+};
+use anyhow::{Context, Result, anyhow, bail};
+use gesticam_core::gate::GateConfig;
+use gesticam_core::gestures::{
+    Decider, DeciderConfig, Event, HandRule, PoseNorm, Recognizer, Role,
+};
+use gesticam_core::mlp::fixed::{MlpQ15, quantize};
+use gesticam_core::mlp::{Mlp, Network, blob};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Instant;
+
+/// Manifest format name.
+pub const FORMAT: &str = "gesticam-model";
+/// Manifest format version.
+pub const VERSION: u32 = 1;
+/// Most networks in a model.
+pub const MAX_NETS: usize = 16;
+
+/// One network of a model.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct NetEntry {
+    /// What it recognises.
+    pub role: Role,
+    /// Its f32 blob, relative to the model folder.
+    pub f32_file: String,
+    /// Its int16 blob.
+    pub q15_file: String,
+    /// The int16 network's error bound.
+    pub q15_bound: f32,
+}
+
+/// Everything about a model except the weights.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Manifest {
+    /// [`FORMAT`].
+    pub format: String,
+    /// [`VERSION`].
+    pub version: u32,
+    /// Features the networks see.
+    pub features: FeatureSet,
+    /// Window length (must equal the build's [`WINDOW`]).
+    pub window: usize,
+    /// Hidden sizes (must equal the build's 25 and 90).
+    pub hidden: [usize; 2],
+    /// The gate.
+    pub gate: GateConfig,
+    /// Standardisation means.
+    pub norm_mean: Vec<f32>,
+    /// Standardisation reciprocal standard deviations.
+    pub norm_inv_std: Vec<f32>,
+    /// The networks.
+    pub nets: Vec<NetEntry>,
+    /// Per-gesture event thresholds.
+    pub thresholds: Vec<f32>,
+    /// Refractory period, frames.
+    pub refractory_frames: u32,
+    /// Whether the phase networks veto.
+    pub use_phase: bool,
+    /// Per-gesture hand rules.
+    pub rules: Vec<HandRule>,
+    /// Subjects trained on.
+    pub train_subjects: Vec<u32>,
+    /// Subjects used for early stopping and threshold selection.
+    pub validation_subjects: Vec<u32>,
+    /// The training configuration.
+    pub config: TrainConfig,
+    /// Wall-clock seconds of training (networks only).
+    pub train_seconds: f64,
+    /// Validation macro-F1 (over present gestures) at the chosen thresholds.
+    pub validation_macro_f1: f64,
+}
+
+/// The networks of one input size, in both formats.
+pub struct NetSet<const I: usize> {
+    /// f32 networks, in manifest order.
+    pub f32: Vec<Mlp<I, H1, H2>>,
+    /// int16 networks, in manifest order.
+    pub q15: Vec<MlpQ15<I, H1, H2>>,
+}
+
+/// The networks of a model (their input size depends on the feature set).
+pub enum Nets {
+    /// Thesis features.
+    Thesis(NetSet<I_THESIS>),
+    /// All features.
+    Full(NetSet<I_FULL>),
+}
+
+/// A model in memory.
+pub struct Model {
+    /// The manifest.
+    pub manifest: Manifest,
+    /// The networks.
+    pub nets: Nets,
+    /// Loss curves (only after training).
+    pub curves: Vec<Curve>,
+}
+
+impl Manifest {
+    fn norm<const F: usize>(&self) -> Result<PoseNorm<F>> {
+        if self.norm_mean.len() != F || self.norm_inv_std.len() != F {
+            bail!(
+                "standardisation has {} / {} entries, the feature set needs {F}",
+                self.norm_mean.len(),
+                self.norm_inv_std.len()
+            );
+        }
+        Ok(PoseNorm {
+            mean: core::array::from_fn(|k| self.norm_mean[k]),
+            inv_std: core::array::from_fn(|k| self.norm_inv_std[k]),
+        })
+    }
+
+    /// The event rules.
+    pub fn decider(&self) -> Result<DeciderConfig<GESTURES>> {
+        if self.thresholds.len() != GESTURES || self.rules.len() != GESTURES {
+            bail!("thresholds and rules need {GESTURES} entries each");
+        }
+        Ok(DeciderConfig {
+            threshold: core::array::from_fn(|g| self.thresholds[g]),
+            refractory_frames: self.refractory_frames,
+            use_phase: self.use_phase,
+            rule: core::array::from_fn(|g| self.rules[g]),
+        })
+    }
+
+    fn roles(&self) -> Vec<Role> {
+        self.nets.iter().map(|n| n.role).collect()
+    }
+}
+
+/// Per-frame combined scores of one sequence (for threshold selection).
+pub type FrameScores = Vec<Option<([f32; GESTURES], f32, f32)>>;
+
+/// Runs one sequence through the core recogniser; returns the events and per-frame scores.
+fn run_generic<const F: usize, const I: usize, N: Network<I>>(
+    m: &Manifest,
+    nets: &[N],
+    seq: &Sequence,
+    decider: DeciderConfig<GESTURES>,
+    keep_scores: bool,
+) -> Result<(Vec<(usize, u8)>, FrameScores)> {
+    let roles = m.roles();
+    let refs: Vec<&N> = nets.iter().collect();
+    let mut r = Recognizer::<F, WINDOW, I, GESTURES, MAX_NETS, &N>::new(
+        m.norm::<F>()?,
+        m.gate,
+        &refs,
+        &roles,
+        decider,
+    )
+    .map_err(|e| anyhow!("recogniser: {e}"))?;
+    let mut events = Vec::new();
+    let mut scores = Vec::new();
+    for f in &seq.frames {
+        let pose = f.as_ref().map(project::<F>);
+        let o = r.push(pose.as_ref());
+        if let Some(e) = o.event {
+            events.push((e.frame as usize, e.gesture));
+        }
+        if keep_scores {
+            scores.push(o.scores.map(|s| (s, o.phase.0, o.phase.1)));
+        }
+    }
+    Ok((events, scores))
+}
+
+impl Model {
+    /// Runs one sequence frame by frame; `fixed` selects the int16 networks.
+    pub fn run(&self, seq: &Sequence, fixed: bool) -> Result<Vec<(usize, u8)>> {
+        let d = self.manifest.decider()?;
+        Ok(self.run_with(seq, fixed, d, false)?.0)
+    }
+
+    fn run_with(
+        &self,
+        seq: &Sequence,
+        fixed: bool,
+        d: DeciderConfig<GESTURES>,
+        keep: bool,
+    ) -> Result<(Vec<(usize, u8)>, FrameScores)> {
+        let m = &self.manifest;
+        match (&self.nets, fixed) {
+            (Nets::Thesis(n), false) => run_generic::<THESIS, I_THESIS, _>(m, &n.f32, seq, d, keep),
+            (Nets::Thesis(n), true) => run_generic::<THESIS, I_THESIS, _>(m, &n.q15, seq, d, keep),
+            (Nets::Full(n), false) => run_generic::<FULL, I_FULL, _>(m, &n.f32, seq, d, keep),
+            (Nets::Full(n), true) => run_generic::<FULL, I_FULL, _>(m, &n.q15, seq, d, keep),
+        }
+    }
+
+    /// Evaluates on sequences: pooled counts and nanoseconds per frame.
+    pub fn evaluate(&self, seqs: &[Sequence], fixed: bool) -> Result<(Counts, f64)> {
+        let mut c = Counts::default();
+        let (mut ns, mut frames) = (0u128, 0usize);
+        for s in seqs {
+            let t0 = Instant::now();
+            let ev = self.run(s, fixed)?;
+            ns += t0.elapsed().as_nanos();
+            frames += s.frames.len();
+            c.add(&match_events(&ev, &s.tags));
+        }
+        Ok((c, ns as f64 / frames.max(1) as f64))
+    }
+
+    /// Network sizes: `(f32 bytes, int16 bytes)` of one network's parameters.
+    pub fn bytes_per_network(&self) -> (usize, usize) {
+        match self.nets {
+            Nets::Thesis(_) => (
+                Mlp::<I_THESIS, H1, H2>::BYTES,
+                MlpQ15::<I_THESIS, H1, H2>::BYTES,
+            ),
+            Nets::Full(_) => (
+                Mlp::<I_FULL, H1, H2>::BYTES,
+                MlpQ15::<I_FULL, H1, H2>::BYTES,
+            ),
+        }
+    }
+
+    /// Writes the model folder.
+    pub fn save(&self, dir: &Path) -> Result<()> {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let mut buf = vec![0u8; 1 << 20];
+        for (k, e) in self.manifest.nets.iter().enumerate() {
+            let (a, b) = match &self.nets {
+                Nets::Thesis(n) => (
+                    blob::write_f32(&n.f32[k], &mut buf).map(|l| buf[..l].to_vec()),
+                    blob::write_q15(&n.q15[k], &mut buf).map(|l| buf[..l].to_vec()),
+                ),
+                Nets::Full(n) => (
+                    blob::write_f32(&n.f32[k], &mut buf).map(|l| buf[..l].to_vec()),
+                    blob::write_q15(&n.q15[k], &mut buf).map(|l| buf[..l].to_vec()),
+                ),
+            };
+            for (file, bytes) in [(&e.f32_file, a), (&e.q15_file, b)] {
+                let p = dir.join(file);
+                let bytes = bytes.map_err(|err| anyhow!("{}: {err}", p.display()))?;
+                std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
+            }
+        }
+        let p = dir.join("model.json");
+        std::fs::write(&p, serde_json::to_string_pretty(&self.manifest)?)
+            .with_context(|| format!("writing {}", p.display()))?;
+        if !self.curves.is_empty() {
+            crate::plot::loss_curves(&self.curves, &dir.join("loss.png"))?;
+        }
+        Ok(())
+    }
+
+    /// Reads a model folder.
+    pub fn load(dir: &Path) -> Result<Model> {
+        let p = dir.join("model.json");
+        let text =
+            std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+        let m: Manifest = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a model manifest", p.display()))?;
+        if m.format != FORMAT || m.version != VERSION {
+            bail!(
+                "{}: format {:?} version {}, expected {FORMAT:?} version {VERSION}",
+                p.display(),
+                m.format,
+                m.version
+            );
+        }
+        if m.window != WINDOW || m.hidden != [H1, H2] {
+            bail!(
+                "{}: window {} hidden {:?}; this build runs window {WINDOW}, hidden [{H1}, {H2}]",
+                p.display(),
+                m.window,
+                m.hidden
+            );
+        }
+        if m.nets.len() > MAX_NETS {
+            bail!(
+                "{}: {} networks, at most {MAX_NETS}",
+                p.display(),
+                m.nets.len()
+            );
+        }
+        m.decider().with_context(|| format!("{}", p.display()))?;
+        fn read<const I: usize>(dir: &Path, m: &Manifest) -> Result<NetSet<I>> {
+            let mut set = NetSet {
+                f32: Vec::new(),
+                q15: Vec::new(),
+            };
+            for e in &m.nets {
+                let pf = dir.join(&e.f32_file);
+                let bytes =
+                    std::fs::read(&pf).with_context(|| format!("reading {}", pf.display()))?;
+                let mut net = Mlp::<I, H1, H2>::ZERO;
+                blob::load_f32(&bytes, &mut net)
+                    .map_err(|err| anyhow!("{}: {err}", pf.display()))?;
+                set.f32.push(net);
+                let pq = dir.join(&e.q15_file);
+                let bytes =
+                    std::fs::read(&pq).with_context(|| format!("reading {}", pq.display()))?;
+                let mut q = MlpQ15::<I, H1, H2>::ZERO;
+                blob::load_q15(&bytes, &mut q).map_err(|err| anyhow!("{}: {err}", pq.display()))?;
+                set.q15.push(q);
+            }
+            Ok(set)
+        }
+        let nets = match m.features {
+            FeatureSet::Thesis => Nets::Thesis(read(dir, &m)?),
+            FeatureSet::Full => Nets::Full(read(dir, &m)?),
+        };
+        Ok(Model {
+            manifest: m,
+            nets,
+            curves: Vec::new(),
+        })
+    }
+}
+
+/// Splits training subjects into (fit, validation): the highest-numbered
+/// `cfg.validation_subjects` are held out (none when that would leave nothing to fit).
+pub fn split_validation(subjects: &[u32], cfg: &TrainConfig) -> (Vec<u32>, Vec<u32>) {
+    let mut s = subjects.to_vec();
+    s.sort_unstable();
+    let k = cfg.validation_subjects.min(s.len().saturating_sub(1));
+    let val = s.split_off(s.len() - k);
+    (s, val)
+}
+
+fn fit_generic<const F: usize, const I: usize>(
+    fit: &[Sequence],
+    val: &[Sequence],
+    cfg: &TrainConfig,
+    progress: bool,
+) -> Result<(Manifest, NetSet<I>, Vec<Curve>)> {
+    let norm = fit_norm::<F>(fit);
+    let ts = windows::<F, I>(fit, &norm, cfg.gate, cfg)?;
+    let vs = windows::<F, I>(val, &norm, cfg.gate, cfg)?;
+    if ts.is_empty() {
+        bail!("no training windows (are the sequences empty or all gaps?)");
+    }
+    if progress {
+        eprintln!(
+            "windows: {} training ({} frames), {} validation",
+            ts.len(),
+            fit.iter().map(|s| s.frames.len()).sum::<usize>(),
+            vs.len()
+        );
+    }
+    let t0 = Instant::now();
+    let trained = train_all(&ts, &vs, cfg, progress);
+    let secs = t0.elapsed().as_secs_f64();
+    let mut set = NetSet::<I> {
+        f32: Vec::new(),
+        q15: Vec::new(),
+    };
+    let mut entries = Vec::new();
+    let mut curves = Vec::new();
+    for (role, tn, curve) in trained {
+        let mut m = Mlp::<I, H1, H2>::ZERO;
+        tn.to_core(&mut m)?;
+        let mut q = MlpQ15::<I, H1, H2>::ZERO;
+        quantize(&m, &mut q).map_err(|e| anyhow!("quantising {}: {e}", role_name(&role)))?;
+        let name = role_name(&role);
+        entries.push(NetEntry {
+            role,
+            f32_file: format!("{name}.f32.gcnn"),
+            q15_file: format!("{name}.q15.gcnn"),
+            q15_bound: q.bound,
+        });
+        set.f32.push(m);
+        set.q15.push(q);
+        curves.push(curve);
+    }
+    let subjects = |s: &[Sequence]| {
+        let mut v: Vec<u32> = s.iter().map(|q| q.subject).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let manifest = Manifest {
+        format: FORMAT.into(),
+        version: VERSION,
+        features: cfg.features,
+        window: WINDOW,
+        hidden: [H1, H2],
+        gate: cfg.gate,
+        norm_mean: norm.mean.to_vec(),
+        norm_inv_std: norm.inv_std.to_vec(),
+        nets: entries,
+        thresholds: vec![0.5; GESTURES],
+        refractory_frames: cfg.refractory_grid.first().copied().unwrap_or(20),
+        use_phase: cfg.phase_networks,
+        rules: default_rules().to_vec(),
+        train_subjects: subjects(fit),
+        validation_subjects: subjects(val),
+        config: cfg.clone(),
+        train_seconds: secs,
+        validation_macro_f1: 0.0,
+    };
+    Ok((manifest, set, curves))
+}
+
+/// Events of cached per-frame scores under a decider configuration.
+fn decide(scores: &FrameScores, d: DeciderConfig<GESTURES>) -> Vec<(usize, u8)> {
+    let mut dec = Decider::new(d);
+    scores
+        .iter()
+        .filter_map(|s| dec.step(s.as_ref().map(|(g, p, r)| (g, *p, *r))))
+        .map(|e: Event| (e.frame as usize, e.gesture))
+        .collect()
+}
+
+fn val_f1(cache: &[(FrameScores, &Sequence)], d: DeciderConfig<GESTURES>) -> f64 {
+    let mut c = Counts::default();
+    for (s, seq) in cache {
+        c.add(&match_events(&decide(s, d), &seq.tags));
+    }
+    present_macro_f1(&c)
+}
+
+/// Trains a model on `fit` sequences, with early stopping and threshold selection on `val`
+/// (when `val` is empty, selection uses `fit`).
+pub fn fit(fit: &[Sequence], val: &[Sequence], cfg: &TrainConfig, progress: bool) -> Result<Model> {
+    let (manifest, nets, curves) = match cfg.features {
+        FeatureSet::Thesis => {
+            let (m, n, c) = fit_generic::<THESIS, I_THESIS>(fit, val, cfg, progress)?;
+            (m, Nets::Thesis(n), c)
+        }
+        FeatureSet::Full => {
+            let (m, n, c) = fit_generic::<FULL, I_FULL>(fit, val, cfg, progress)?;
+            (m, Nets::Full(n), c)
+        }
+    };
+    let mut model = Model {
+        manifest,
+        nets,
+        curves,
+    };
+    select_thresholds(&mut model, if val.is_empty() { fit } else { val }, cfg)?;
+    Ok(model)
+}
+
+/// Chooses the refractory period and per-gesture thresholds that maximise macro-F1 on `seqs`:
+/// for each refractory period of the grid, the best common threshold, then one pass of
+/// per-gesture coordinate ascent.
+pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig) -> Result<()> {
+    let never = DeciderConfig {
+        threshold: [f32::INFINITY; GESTURES],
+        ..model.manifest.decider()?
+    };
+    let mut cache = Vec::new();
+    for s in seqs {
+        cache.push((model.run_with(s, false, never, true)?.1, s));
+    }
+    let base = model.manifest.decider()?;
+    let grid = &cfg.threshold_grid;
+    if grid.is_empty() || cfg.refractory_grid.is_empty() {
+        bail!("threshold_grid and refractory_grid must not be empty");
+    }
+    let mut best = (f64::NEG_INFINITY, base);
+    for &r in &cfg.refractory_grid {
+        let mut d = DeciderConfig {
+            refractory_frames: r,
+            ..base
+        };
+        let mut cur = (f64::NEG_INFINITY, d);
+        for &t in grid {
+            d.threshold = [t; GESTURES];
+            let f = val_f1(&cache, d);
+            if f > cur.0 {
+                cur = (f, d);
+            }
+        }
+        for g in 0..GESTURES {
+            let mut d = cur.1;
+            for &t in grid {
+                d.threshold[g] = t;
+                let f = val_f1(&cache, d);
+                if f > cur.0 {
+                    cur = (f, d);
+                }
+            }
+        }
+        if cur.0 > best.0 {
+            best = cur;
+        }
+    }
+    model.manifest.thresholds = best.1.threshold.to_vec();
+    model.manifest.refractory_frames = best.1.refractory_frames;
+    model.manifest.validation_macro_f1 = best.0;
+    Ok(())
+}
+
+/// Loads the sequences of `subjects`, splits off validation subjects, and trains.
+pub fn train_on(
+    all: &[Sequence],
+    subjects: &[u32],
+    cfg: &TrainConfig,
+    progress: bool,
+) -> Result<Model> {
+    let (fit_s, val_s) = split_validation(subjects, cfg);
+    let pick = |ss: &[u32]| -> Vec<Sequence> {
+        all.iter()
+            .filter(|s| ss.contains(&s.subject))
+            .cloned()
+            .collect()
+    };
+    let (f, v) = (pick(&fit_s), pick(&val_s));
+    if f.is_empty() {
+        bail!("no training sequences for subjects {fit_s:?}");
+    }
+    fit(&f, &v, cfg, progress)
+}

@@ -1,0 +1,84 @@
+//! The loss-curve picture of a training run (plotters, bitmap backend, no fonts needed).
+//!
+//! One panel per network kind: left, every network's training loss per epoch; right, the
+//! validation loss (Adam runs). Each curve is scaled by its own first value so that networks
+//! with different class balance share one axis (1.0 = the loss after the first epoch). The same
+//! numbers are written beside the picture as `loss.csv`.
+
+use crate::train::Curve;
+use anyhow::{Context, Result, anyhow};
+use plotters::prelude::*;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Draws the curves into a PNG at `path` and writes `loss.csv` next to it.
+pub fn loss_curves(curves: &[Curve], path: &Path) -> Result<()> {
+    let mut csv = String::from("network,epoch,train_loss,validation_loss\n");
+    for c in curves {
+        for (e, t) in c.train.iter().enumerate() {
+            let v = c.validation.get(e).map_or(String::new(), |v| v.to_string());
+            let _ = writeln!(csv, "{},{e},{t},{v}", c.name);
+        }
+    }
+    let csv_path = path.with_file_name("loss.csv");
+    std::fs::write(&csv_path, csv).with_context(|| format!("writing {}", csv_path.display()))?;
+
+    let (w, h) = (1000u32, 420u32);
+    let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
+    let err = |e: &dyn std::fmt::Display| anyhow!("{}: drawing failed: {e}", path.display());
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let panels = root.split_evenly((1, 2));
+    let max_epochs = curves
+        .iter()
+        .map(|c| c.train.len())
+        .max()
+        .unwrap_or(1)
+        .max(2);
+    for (pi, panel) in panels.iter().enumerate() {
+        let (pw, ph) = panel.dim_in_pixel();
+        let (x0, y0, x1, y1) = (30i32, 20i32, pw as i32 - 15, ph as i32 - 25);
+        panel
+            .draw(&Rectangle::new([(x0, y0), (x1, y1)], BLACK.stroke_width(1)))
+            .map_err(|e| err(&e))?;
+        // grid lines at 0.25 steps of the scaled loss (0 .. 1.25)
+        for k in 1..5 {
+            let y = y1 - ((y1 - y0) as f32 * k as f32 / 5.0) as i32;
+            panel
+                .draw(&PathElement::new(
+                    vec![(x0, y), (x1, y)],
+                    RGBColor(220, 220, 220),
+                ))
+                .map_err(|e| err(&e))?;
+        }
+        for (ci, c) in curves.iter().enumerate() {
+            let series = if pi == 0 { &c.train } else { &c.validation };
+            let Some(&first) = series.first() else {
+                continue;
+            };
+            let first = if first > 0.0 { first } else { 1.0 };
+            let pts: Vec<(i32, i32)> = series
+                .iter()
+                .enumerate()
+                .map(|(e, v)| {
+                    let fx = e as f32 / (max_epochs - 1) as f32;
+                    let fy = (v / first / 1.25).clamp(0.0, 1.0);
+                    (
+                        x0 + ((x1 - x0) as f32 * fx) as i32,
+                        y1 - ((y1 - y0) as f32 * fy) as i32,
+                    )
+                })
+                .collect();
+            let color = Palette99::pick(ci).to_rgba();
+            panel
+                .draw(&PathElement::new(pts.clone(), color.stroke_width(2)))
+                .map_err(|e| err(&e))?;
+            if let Some(&kept) = pts.get(c.kept_epoch) {
+                panel
+                    .draw(&Circle::new(kept, 3, color.filled()))
+                    .map_err(|e| err(&e))?;
+            }
+        }
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

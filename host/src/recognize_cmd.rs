@@ -1,0 +1,542 @@
+//! The recognition subcommands of `gesticam`: `train`, `eval`, `cv`, `bench` and
+//! `export-recording`. Each takes a folder of MSRC-12 sequences or of `.gcrec` recordings.
+
+use crate::eval::{Counts, Scores, report, scores};
+use crate::features::{self, FULL, GESTURES, Sequence, THESIS, load_dir, parse_subjects};
+use crate::model::{Model, Nets, train_on};
+use crate::train::{I_FULL, I_THESIS, TrainConfig};
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use gesticam_core::mlp::Network;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// `gesticam train`.
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    /// Folder of MSRC-12 sequences (`.csv[.gz]` + `.tagstream`) or `.gcrec` recordings.
+    #[arg(long)]
+    pub msrc12: PathBuf,
+    /// Subjects to train on (the highest two are held out for early stopping and thresholds).
+    #[arg(long, default_value = "1-10")]
+    pub subjects: String,
+    /// A TOML training configuration (fields missing take the `better` defaults).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// A built-in configuration instead: better, thesis, no-features, no-gate, no-phase.
+    #[arg(long, conflicts_with = "config")]
+    pub preset: Option<String>,
+    /// The model folder to write.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `gesticam eval`.
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// Folder of MSRC-12 sequences or `.gcrec` recordings.
+    #[arg(long)]
+    pub msrc12: PathBuf,
+    /// The model folder.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Subjects to evaluate on.
+    #[arg(long, default_value = "1-10")]
+    pub subjects: String,
+    /// Print JSON (`macro_f1`, `micro_f1`, `arms_macro_f1`, `per_gesture`, …) instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Run the int16 fixed-point networks instead of f32.
+    #[arg(long)]
+    pub fixed: bool,
+}
+
+/// `gesticam cv`.
+#[derive(Args, Debug)]
+pub struct CvArgs {
+    /// Folder of MSRC-12 sequences or `.gcrec` recordings.
+    #[arg(long)]
+    pub msrc12: PathBuf,
+    /// Subjects; folds take consecutive pairs in order.
+    #[arg(long, default_value = "1-10")]
+    pub subjects: String,
+    /// Subjects per test fold.
+    #[arg(long, default_value_t = 2)]
+    pub fold_size: usize,
+    /// Configurations to cross-validate (built-in names or TOML files); `better` is also
+    /// evaluated with its int16 networks (the fixed-point ablation).
+    #[arg(long, default_value = "better,thesis,no-features,no-gate,no-phase")]
+    pub configs: String,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `gesticam bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Folder of MSRC-12 sequences or `.gcrec` recordings (the frames to time).
+    #[arg(long)]
+    pub msrc12: PathBuf,
+    /// The model folder.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Subjects whose sequences are timed.
+    #[arg(long, default_value = "1")]
+    pub subjects: String,
+    /// Repetitions of the timing.
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+}
+
+/// `gesticam export-recording`.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// Folder of MSRC-12 sequences.
+    #[arg(long)]
+    pub msrc12: PathBuf,
+    /// Subjects to export.
+    #[arg(long, default_value = "1")]
+    pub subjects: String,
+    /// Features per frame: 9 (thesis) or 31 (all).
+    #[arg(long, default_value_t = 31)]
+    pub features: usize,
+    /// Output folder of `.gcrec` files.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn config_from(config: Option<&PathBuf>, preset: Option<&str>) -> Result<TrainConfig> {
+    match (config, preset) {
+        (Some(p), _) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            TrainConfig::from_toml(&text)
+                .with_context(|| format!("{}: bad configuration", p.display()))
+        }
+        (None, Some(n)) => TrainConfig::named(n),
+        (None, None) => Ok(TrainConfig::better()),
+    }
+}
+
+fn load(dir: &PathBuf, subjects: &[u32]) -> Result<Vec<Sequence>> {
+    let t0 = Instant::now();
+    let s = load_dir(dir, subjects)?;
+    eprintln!(
+        "loaded {} sequences, {} frames, {} tags in {:.1} s",
+        s.len(),
+        s.iter().map(|q| q.frames.len()).sum::<usize>(),
+        s.iter().map(|q| q.tags.len()).sum::<usize>(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(s)
+}
+
+/// Runs `gesticam train`.
+pub fn train(a: &TrainArgs) -> Result<()> {
+    let cfg = config_from(a.config.as_ref(), a.preset.as_deref())?;
+    let subjects = parse_subjects(&a.subjects)?;
+    let seqs = load(&a.msrc12, &subjects)?;
+    let t0 = Instant::now();
+    let model = train_on(&seqs, &subjects, &cfg, true)?;
+    let total = t0.elapsed().as_secs_f64();
+    model.save(&a.out)?;
+    let (bf, bq) = model.bytes_per_network();
+    let m = &model.manifest;
+    let bound = m.nets.iter().map(|n| n.q15_bound).fold(0.0f32, f32::max);
+    println!(
+        "trained {} networks ({}) on subjects {:?}, validation {:?}: networks {:.1} s, with windows and threshold selection {:.1} s (one core)",
+        m.nets.len(),
+        cfg.name,
+        m.train_subjects,
+        m.validation_subjects,
+        m.train_seconds,
+        total
+    );
+    println!(
+        "bytes per network: f32 {bf}, int16 {bq}; largest int16 error bound {bound:.4}; validation macro-F1 {:.3}; refractory {} frames",
+        m.validation_macro_f1, m.refractory_frames
+    );
+    println!(
+        "wrote {} (model.json, blobs, loss.png, loss.csv)",
+        a.out.display()
+    );
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct EvalJson<'a> {
+    #[serde(flatten)]
+    scores: &'a Scores,
+    confusion: Vec<Vec<u32>>,
+    us_per_frame: f64,
+    fixed_point: bool,
+    sequences: usize,
+    frames: usize,
+}
+
+/// Runs `gesticam eval`.
+pub fn eval(a: &EvalArgs) -> Result<()> {
+    let model = Model::load(&a.model)?;
+    let subjects = parse_subjects(&a.subjects)?;
+    let seqs = load(&a.msrc12, &subjects)?;
+    let overlap: Vec<u32> = subjects
+        .iter()
+        .copied()
+        .filter(|s| {
+            model.manifest.train_subjects.contains(s)
+                || model.manifest.validation_subjects.contains(s)
+        })
+        .collect();
+    if !overlap.is_empty() {
+        eprintln!("note: subjects {overlap:?} were used in training or threshold selection");
+    }
+    let (c, ns) = model.evaluate(&seqs, a.fixed)?;
+    let s = scores(&c);
+    if a.json {
+        let j = EvalJson {
+            scores: &s,
+            confusion: c.confusion.iter().map(|r| r.to_vec()).collect(),
+            us_per_frame: ns / 1e3,
+            fixed_point: a.fixed,
+            sequences: seqs.len(),
+            frames: seqs.iter().map(|q| q.frames.len()).sum(),
+        };
+        println!("{}", serde_json::to_string_pretty(&j)?);
+    } else {
+        print!("{}", report(&s, &c));
+        println!(
+            "\ntime per frame (gate, {} networks {}, decisions, one core): {:.2} µs",
+            model.manifest.nets.len(),
+            if a.fixed { "int16" } else { "f32" },
+            ns / 1e3
+        );
+    }
+    Ok(())
+}
+
+#[derive(Serialize, Clone)]
+struct CvRow {
+    config: String,
+    macro_f1: f64,
+    arms_macro_f1: f64,
+    micro_f1: f64,
+    fold_macro_f1: Vec<f64>,
+    train_seconds_per_fold: Vec<f64>,
+    us_per_frame: f64,
+    per_gesture_f1: Vec<f64>,
+}
+
+/// Runs `gesticam cv`.
+pub fn cv(a: &CvArgs) -> Result<()> {
+    let subjects = parse_subjects(&a.subjects)?;
+    if a.fold_size == 0 || subjects.len() <= a.fold_size {
+        bail!("need more subjects than --fold-size");
+    }
+    let seqs = load(&a.msrc12, &subjects)?;
+    let folds: Vec<Vec<u32>> = subjects.chunks(a.fold_size).map(|c| c.to_vec()).collect();
+    let mut rows = Vec::new();
+    for name in a
+        .configs
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+    {
+        let cfg = if name.ends_with(".toml") {
+            config_from(Some(&PathBuf::from(name)), None)?
+        } else {
+            TrainConfig::named(name)?
+        };
+        let with_fixed = cfg.name == "better";
+        let mut pooled = Counts::default();
+        let mut pooled_q = Counts::default();
+        let (mut fold_f1, mut fold_f1_q, mut secs) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut ns, mut ns_q) = (0.0, 0.0);
+        for test in &folds {
+            let train_s: Vec<u32> = subjects
+                .iter()
+                .copied()
+                .filter(|s| !test.contains(s))
+                .collect();
+            let model = train_on(&seqs, &train_s, &cfg, false)?;
+            secs.push(model.manifest.train_seconds);
+            let test_seqs: Vec<Sequence> = seqs
+                .iter()
+                .filter(|s| test.contains(&s.subject))
+                .cloned()
+                .collect();
+            let (c, t) = model.evaluate(&test_seqs, false)?;
+            ns += t / folds.len() as f64;
+            fold_f1.push(scores(&c).macro_f1);
+            pooled.add(&c);
+            if with_fixed {
+                let (cq, tq) = model.evaluate(&test_seqs, true)?;
+                ns_q += tq / folds.len() as f64;
+                fold_f1_q.push(scores(&cq).macro_f1);
+                pooled_q.add(&cq);
+            }
+            eprintln!(
+                "{}: test subjects {test:?}: macro-F1 {:.3} (train {:.1} s)",
+                cfg.name,
+                fold_f1.last().copied().unwrap_or(0.0),
+                secs.last().copied().unwrap_or(0.0)
+            );
+        }
+        let mut push = |label: String, c: &Counts, f: Vec<f64>, us: f64| {
+            let s = scores(c);
+            rows.push(CvRow {
+                config: label,
+                macro_f1: s.macro_f1,
+                arms_macro_f1: s.arms_macro_f1,
+                micro_f1: s.micro_f1,
+                fold_macro_f1: f,
+                train_seconds_per_fold: secs.clone(),
+                us_per_frame: us,
+                per_gesture_f1: s.per_gesture.iter().map(|p| p.f1).collect(),
+            });
+        };
+        push(cfg.name.clone(), &pooled, fold_f1, ns / 1e3);
+        if with_fixed {
+            push(
+                format!("{}-int16", cfg.name),
+                &pooled_q,
+                fold_f1_q,
+                ns_q / 1e3,
+            );
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!(
+            "{:<16} {:>8} {:>8} {:>8} {:>10} {:>9}   per-gesture F1 G1..G12",
+            "config", "macro", "arms", "micro", "train s", "µs/frame"
+        );
+        for r in &rows {
+            let mean_s = r.train_seconds_per_fold.iter().sum::<f64>()
+                / r.train_seconds_per_fold.len().max(1) as f64;
+            let pg: Vec<String> = r.per_gesture_f1.iter().map(|f| format!("{f:.2}")).collect();
+            println!(
+                "{:<16} {:>8.3} {:>8.3} {:>8.3} {:>10.1} {:>9.2}   {}",
+                r.config,
+                r.macro_f1,
+                r.arms_macro_f1,
+                r.micro_f1,
+                mean_s,
+                r.us_per_frame,
+                pg.join(" ")
+            );
+        }
+        println!(
+            "(pooled over {} folds of {} subjects; thresholds and early stopping on the two highest training subjects of each fold)",
+            folds.len(),
+            a.fold_size
+        );
+    }
+    Ok(())
+}
+
+fn bench_nets<const I: usize, N: Network<I>>(
+    nets: &[N],
+    windows: &[[f32; I]],
+    repeat: usize,
+) -> f64 {
+    let mut best = f64::INFINITY;
+    let mut sink = 0f32;
+    for _ in 0..repeat.max(1) {
+        let t0 = Instant::now();
+        for w in windows {
+            for n in nets {
+                sink += n.score(w);
+            }
+        }
+        best = best.min(t0.elapsed().as_nanos() as f64 / windows.len().max(1) as f64);
+    }
+    std::hint::black_box(sink);
+    best
+}
+
+fn windows_of<const F: usize, const I: usize>(
+    model: &Model,
+    seqs: &[Sequence],
+) -> Result<Vec<[f32; I]>> {
+    let m = &model.manifest;
+    let norm = gesticam_core::gestures::PoseNorm::<F> {
+        mean: core::array::from_fn(|k| m.norm_mean.get(k).copied().unwrap_or(0.0)),
+        inv_std: core::array::from_fn(|k| m.norm_inv_std.get(k).copied().unwrap_or(1.0)),
+    };
+    let mut w = gesticam_core::gestures::Window::<F, { crate::train::WINDOW }>::default();
+    let mut out = Vec::new();
+    for s in seqs {
+        for f in s.frames.iter().flatten() {
+            w.push(&norm.apply(&crate::train::project::<F>(f)));
+            if w.is_full() {
+                out.push(w.input::<I>());
+            }
+        }
+    }
+    if out.is_empty() {
+        bail!("no frames to time");
+    }
+    Ok(out)
+}
+
+/// Runs `gesticam bench`.
+pub fn bench(a: &BenchArgs) -> Result<()> {
+    let model = Model::load(&a.model)?;
+    let subjects = parse_subjects(&a.subjects)?;
+    let seqs = load(&a.msrc12, &subjects)?;
+    let (f, q, n) = match &model.nets {
+        Nets::Thesis(s) => {
+            let w = windows_of::<THESIS, I_THESIS>(&model, &seqs)?;
+            (
+                bench_nets(&s.f32, &w, a.repeat),
+                bench_nets(&s.q15, &w, a.repeat),
+                w.len(),
+            )
+        }
+        Nets::Full(s) => {
+            let w = windows_of::<FULL, I_FULL>(&model, &seqs)?;
+            (
+                bench_nets(&s.f32, &w, a.repeat),
+                bench_nets(&s.q15, &w, a.repeat),
+                w.len(),
+            )
+        }
+    };
+    let mut best = f64::INFINITY;
+    let frames: usize = seqs.iter().map(|s| s.frames.len()).sum();
+    for _ in 0..a.repeat.max(1) {
+        let t0 = Instant::now();
+        for s in &seqs {
+            model.run(s, false)?;
+        }
+        best = best.min(t0.elapsed().as_nanos() as f64 / frames.max(1) as f64);
+    }
+    let (bf, bq) = model.bytes_per_network();
+    let k = model.manifest.nets.len();
+    println!(
+        "{} networks, {n} windows (every frame, no gate: the worst case), best of {}:",
+        k, a.repeat
+    );
+    println!("  all networks f32:   {:.2} µs per frame", f / 1e3);
+    println!("  all networks int16: {:.2} µs per frame", q / 1e3);
+    println!(
+        "  recogniser end to end (gate, f32 networks on emitted poses, decisions): {:.2} µs per frame over {frames} frames",
+        best / 1e3
+    );
+    println!(
+        "bytes per network: f32 {bf}, int16 {bq}; all {k} networks: f32 {}, int16 {}",
+        bf * k,
+        bq * k
+    );
+    Ok(())
+}
+
+/// Runs `gesticam export-recording`.
+pub fn export(a: &ExportArgs) -> Result<()> {
+    if a.features != THESIS && a.features != FULL {
+        bail!("--features must be {THESIS} or {FULL}");
+    }
+    let subjects = parse_subjects(&a.subjects)?;
+    let seqs = features::load_msrc12(&a.msrc12, &subjects)?;
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    for s in &seqs {
+        let p = a
+            .out
+            .join(format!("{}.{}", s.name, crate::recording::EXTENSION));
+        std::fs::write(&p, crate::recording::to_text(s, a.features))
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    println!(
+        "wrote {} recordings ({} features, {GESTURES} gestures) to {}",
+        seqs.len(),
+        a.features,
+        a.out.display()
+    );
+    Ok(())
+}
+
+/// `gesticam vectors generate-trained`.
+#[derive(Args, Debug)]
+pub struct TrainedVectorsArgs {
+    /// The model folder (all-feature models only: the board configuration).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Folder of MSRC-12 sequences or `.gcrec` recordings.
+    #[arg(long)]
+    pub msrc12: PathBuf,
+    /// Subjects whose sequences are recorded into the vectors.
+    #[arg(long, default_value = "10")]
+    pub subjects: String,
+    /// Sequences to include (the first ones by name).
+    #[arg(long, default_value_t = 4)]
+    pub sequences: usize,
+    /// Frames per sequence.
+    #[arg(long, default_value_t = 400)]
+    pub frames: usize,
+    /// Windows per network vector.
+    #[arg(long, default_value_t = 50)]
+    pub windows: usize,
+    /// Output vector file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs `gesticam vectors generate-trained`.
+pub fn trained_vectors(a: &TrainedVectorsArgs) -> Result<()> {
+    use gesticam_core::vectors::{VectorFile, recog};
+    const _: () = assert!(I_FULL == recog::INPUT && crate::train::WINDOW == recog::WINDOW);
+    let model = Model::load(&a.model)?;
+    let Nets::Full(set) = &model.nets else {
+        bail!(
+            "{}: the board configuration needs an all-feature model",
+            a.model.display()
+        );
+    };
+    let subjects = parse_subjects(&a.subjects)?;
+    let mut seqs = load(&a.msrc12, &subjects)?;
+    seqs.truncate(a.sequences);
+    let m = &model.manifest;
+    let settings = recog::RecogSettings {
+        fixed: false,
+        gate: m.gate,
+        norm: gesticam_core::gestures::PoseNorm {
+            mean: core::array::from_fn(|k| m.norm_mean[k]),
+            inv_std: core::array::from_fn(|k| m.norm_inv_std[k]),
+        },
+        decider: m.decider()?,
+    };
+    let mut windows = windows_of::<FULL, I_FULL>(&model, &seqs)?;
+    let step = (windows.len() / a.windows.max(1)).max(1);
+    windows = windows.into_iter().step_by(step).take(a.windows).collect();
+    let frames: Vec<Vec<Option<[f32; FULL]>>> = seqs
+        .iter()
+        .map(|s| s.frames.iter().take(a.frames).copied().collect())
+        .collect();
+    let nets: Vec<_> = m
+        .nets
+        .iter()
+        .zip(set.f32.iter().zip(&set.q15))
+        .map(|(e, (f, q))| (e.role, f, q))
+        .collect();
+    let bytes = crate::vectors::generate_trained(&nets, settings, &windows, &frames)
+        .map_err(|e| anyhow::anyhow!("generating vectors: {e}"))?;
+    std::fs::write(&a.out, &bytes).with_context(|| format!("writing {}", a.out.display()))?;
+    let f = VectorFile::parse(&bytes).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let total_frames: usize = frames.iter().map(Vec::len).sum();
+    println!(
+        "wrote {} vectors, {} bytes, to {}: {} networks x {} windows (mlp.f32, mlp.int16), \
+         gestures over {} frames twice (f32, int16); instructions per frame = gestures \
+         instructions / {}",
+        f.len(),
+        bytes.len(),
+        a.out.display(),
+        nets.len(),
+        windows.len(),
+        total_frames,
+        2 * total_frames
+    );
+    Ok(())
+}

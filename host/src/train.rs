@@ -1,0 +1,893 @@
+//! Training the gesture networks on the host: phase labels, window samples produced by the
+//! core's own gate and window, the thesis's online backpropagation and a better mini-batch Adam,
+//! early stopping and event-threshold selection on subjects held out of training.
+//!
+//! Guarantees: every random choice comes from a `Pcg32` seeded by [`TrainConfig::seed`] (and
+//! the network's index), so a run is reproducible bit for bit; the training inputs are made by
+//! `gesticam_core::gate::Gate` and `gesticam_core::gestures::Window` exactly as the recogniser
+//! makes them at run time; the test subjects of a cross-validation fold are never seen (neither
+//! for training, early stopping, nor threshold selection).
+
+use crate::features::{FULL, GESTURES, Sequence, THESIS};
+use anyhow::{Result, bail};
+use gesticam_core::gate::{Decision, Gate, GateConfig};
+use gesticam_core::gestures::{HandRule, PoseNorm, Role, Window};
+use gesticam_core::mlp::{Mlp, sigmoid};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand_core::{Rng, SeedableRng};
+use rand_pcg::Pcg32;
+use serde::{Deserialize, Serialize};
+
+/// Poses in a network's window (compile-time: the core network types depend on it).
+pub const WINDOW: usize = 5;
+/// First hidden layer (the thesis's 25).
+pub const H1: usize = 25;
+/// Second hidden layer (the thesis's 90).
+pub const H2: usize = 90;
+/// Network input with the thesis's nine features.
+pub const I_THESIS: usize = THESIS * WINDOW;
+/// Network input with all features.
+pub const I_FULL: usize = FULL * WINDOW;
+
+/// Which pose features the networks see.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FeatureSet {
+    /// The thesis's nine pose parameters.
+    Thesis,
+    /// All 31 features (see `features`).
+    Full,
+}
+
+impl FeatureSet {
+    /// Features per pose.
+    pub fn count(self) -> usize {
+        match self {
+            FeatureSet::Thesis => THESIS,
+            FeatureSet::Full => FULL,
+        }
+    }
+}
+
+/// The optimiser and loss.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Optimizer {
+    /// The thesis: online backpropagation with momentum on the squared error, weights uniform in
+    /// `±2.4/(fan-in+1)`, stop when an epoch's mean squared error is below `target_mse`.
+    Thesis {
+        /// Learning rate (0.1).
+        lr: f32,
+        /// Momentum (0.8).
+        momentum: f32,
+        /// Convergence criterion on the epoch's mean squared error (0.05).
+        target_mse: f32,
+        /// Epoch limit (30).
+        max_epochs: usize,
+    },
+    /// Mini-batch Adam on class-balanced binary cross-entropy, early stopping on the held-out
+    /// subjects' loss.
+    Adam {
+        /// Learning rate (0.001).
+        lr: f32,
+        /// Batch size (32).
+        batch: usize,
+        /// Epoch limit (40).
+        max_epochs: usize,
+        /// Epochs without a better validation loss before stopping (5).
+        patience: usize,
+        /// L2 weight decay (0.001).
+        weight_decay: f32,
+    },
+}
+
+/// Everything a training run depends on. Defaults are [`TrainConfig::better`]; a TOML file may
+/// set any subset of the fields.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TrainConfig {
+    /// A name for reports ("better").
+    pub name: String,
+    /// Features the networks see (full).
+    pub features: FeatureSet,
+    /// Output gate (lower 0.8, upper 4.0, idle 15, min interval 1).
+    pub gate: GateConfig,
+    /// Frames before an action point labelled as the gesture's stroke (6).
+    pub stroke_before: usize,
+    /// Frames after an action point labelled as the stroke (3).
+    pub stroke_after: usize,
+    /// Train the shared preparation and retraction networks and let them veto (true).
+    pub phase_networks: bool,
+    /// Negative samples per network: every hard negative plus random ones up to this (20000).
+    pub negatives: usize,
+    /// Hand speed below which (and near the rest pose) a frame is at rest, shoulder widths per
+    /// frame (0.015).
+    pub rest_speed: f32,
+    /// Distance of both hands from the sequence's rest pose below which a frame is at rest,
+    /// shoulder widths (0.35).
+    pub rest_distance: f32,
+    /// Longest preparation or retraction, frames (45).
+    pub max_phase_frames: usize,
+    /// Optimiser and loss.
+    pub optimizer: Optimizer,
+    /// Refractory periods tried on the validation subjects ([10, 20, 30]).
+    pub refractory_grid: Vec<u32>,
+    /// Thresholds tried on the validation subjects (0.3 to 0.95 by 0.05, 0.97, 0.99).
+    pub threshold_grid: Vec<f32>,
+    /// How many of the training subjects (the highest-numbered) are held out for early stopping
+    /// and threshold selection (2).
+    pub validation_subjects: usize,
+    /// Seed of every random choice (5).
+    pub seed: u64,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig::better()
+    }
+}
+
+impl TrainConfig {
+    /// The better configuration: all features, the gate, phase networks, Adam on balanced
+    /// cross-entropy with early stopping.
+    pub fn better() -> Self {
+        TrainConfig {
+            name: "better".into(),
+            features: FeatureSet::Full,
+            gate: GateConfig {
+                lower: 0.8,
+                upper: 4.0,
+                idle_frames: 15,
+                min_interval_frames: 1,
+            },
+            stroke_before: 6,
+            stroke_after: 3,
+            phase_networks: true,
+            negatives: 20_000,
+            rest_speed: 0.015,
+            rest_distance: 0.35,
+            max_phase_frames: 45,
+            optimizer: Optimizer::Adam {
+                lr: 0.001,
+                batch: 32,
+                max_epochs: 40,
+                patience: 5,
+                weight_decay: 1e-3,
+            },
+            refractory_grid: vec![10, 20, 30],
+            threshold_grid: (6..=19)
+                .map(|k| k as f32 * 0.05)
+                .chain([0.97, 0.99])
+                .collect(),
+            validation_subjects: 2,
+            seed: 5,
+        }
+    }
+
+    /// The thesis's configuration: its nine features, the gate, phase networks, online
+    /// backpropagation with momentum (lr 0.1, momentum 0.8, MSE, stop at 0.05).
+    pub fn thesis() -> Self {
+        TrainConfig {
+            name: "thesis".into(),
+            features: FeatureSet::Thesis,
+            optimizer: Optimizer::Thesis {
+                lr: 0.1,
+                momentum: 0.8,
+                target_mse: 0.05,
+                max_epochs: 30,
+            },
+            ..TrainConfig::better()
+        }
+    }
+
+    /// A named built-in configuration: `better`, `thesis`, or an ablation of `better`:
+    /// `no-features` (thesis features), `no-gate` (fixed-rate windows, every 6th frame, about the gate's mean rate),
+    /// `no-phase` (no preparation/retraction networks).
+    pub fn named(name: &str) -> Result<Self> {
+        let b = TrainConfig::better();
+        Ok(match name {
+            "better" => b,
+            "thesis" => TrainConfig::thesis(),
+            "no-features" => TrainConfig {
+                name: name.into(),
+                features: FeatureSet::Thesis,
+                ..b
+            },
+            "no-gate" => TrainConfig {
+                name: name.into(),
+                gate: GateConfig {
+                    lower: 0.0,
+                    upper: f32::MAX,
+                    idle_frames: 6,
+                    min_interval_frames: 6,
+                },
+                ..b
+            },
+            "no-phase" => TrainConfig {
+                name: name.into(),
+                phase_networks: false,
+                ..b
+            },
+            other => bail!(
+                "unknown configuration {other:?} (better, thesis, no-features, no-gate, no-phase)"
+            ),
+        })
+    }
+
+    /// Reads a TOML configuration; missing fields take the [`TrainConfig::better`] defaults.
+    pub fn from_toml(text: &str) -> Result<Self> {
+        Ok(toml::from_str(text)?)
+    }
+}
+
+/// Frame-level targets of one sequence.
+#[derive(Clone, Debug, Default)]
+pub struct Labels {
+    /// Gesture whose stroke covers the frame.
+    pub stroke: Vec<Option<u8>>,
+    /// Preparation frames.
+    pub preparation: Vec<bool>,
+    /// Retraction frames.
+    pub retraction: Vec<bool>,
+}
+
+/// Stroke, preparation and retraction labels from the action points, the hands' speed and the
+/// rest pose (thesis: a gesture starts when the hands leave the rest pose and ends when they
+/// are back). The rest pose is the median hand position over the slowest quarter of the
+/// sequence's frames.
+pub fn label(seq: &Sequence, cfg: &TrainConfig) -> Labels {
+    let n = seq.frames.len();
+    let mut l = Labels {
+        stroke: vec![None; n],
+        preparation: vec![false; n],
+        retraction: vec![false; n],
+    };
+    let mut starts = Vec::new();
+    for t in &seq.tags {
+        let a = t.frame.saturating_sub(cfg.stroke_before);
+        let b = (t.frame + cfg.stroke_after).min(n.saturating_sub(1));
+        for s in l.stroke.iter_mut().take(b + 1).skip(a) {
+            *s = Some(t.gesture);
+        }
+        starts.push((a, b));
+    }
+    // hands (features 9..15) and their speed (25..31)
+    let hands = |f: &[f32; FULL]| -> [f32; 6] { core::array::from_fn(|k| f[9 + k]) };
+    let speed = |f: &[f32; FULL]| -> f32 { (25..31).map(|k| f[k] * f[k]).sum::<f32>().sqrt() };
+    let mut valid: Vec<(f32, [f32; 6])> = seq
+        .frames
+        .iter()
+        .flatten()
+        .filter(|f| f[9..31].iter().all(|v| v.is_finite()))
+        .map(|f| (speed(f), hands(f)))
+        .collect();
+    if valid.len() < 8 {
+        return l;
+    }
+    valid.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let slow = &valid[..valid.len() / 4];
+    let rest: [f32; 6] = core::array::from_fn(|k| {
+        let mut v: Vec<f32> = slow.iter().map(|(_, h)| h[k]).collect();
+        v.sort_by(f32::total_cmp);
+        v[v.len() / 2]
+    });
+    let at_rest: Vec<bool> = seq
+        .frames
+        .iter()
+        .map(|f| match f {
+            Some(f) if f[9..31].iter().all(|v| v.is_finite()) => {
+                let h = hands(f);
+                let d = (0..6).map(|k| (h[k] - rest[k]).powi(2)).sum::<f32>().sqrt();
+                d < cfg.rest_distance && speed(f) < cfg.rest_speed
+            }
+            _ => false,
+        })
+        .collect();
+    starts.sort_unstable();
+    for (k, &(a, b)) in starts.iter().enumerate() {
+        let prev_end = if k > 0 { starts[k - 1].1 + 1 } else { 0 };
+        let next_start = starts.get(k + 1).map_or(n, |s| s.0);
+        let mut t = a;
+        while t > prev_end && a - t < cfg.max_phase_frames && !at_rest[t - 1] {
+            t -= 1;
+            if l.stroke[t].is_none() {
+                l.preparation[t] = true;
+            }
+        }
+        let mut t = b + 1;
+        while t < next_start && t - b <= cfg.max_phase_frames && !at_rest[t] {
+            if l.stroke[t].is_none() {
+                l.retraction[t] = true;
+            }
+            t += 1;
+        }
+    }
+    l
+}
+
+/// Means and reciprocal standard deviations of the first `F` features over every valid frame.
+pub fn fit_norm<const F: usize>(seqs: &[Sequence]) -> PoseNorm<F> {
+    let mut sum = [0f64; F];
+    let mut sq = [0f64; F];
+    let mut n = 0f64;
+    for f in seqs.iter().flat_map(|s| s.frames.iter().flatten()) {
+        if f[..F].iter().any(|v| !v.is_finite()) {
+            continue;
+        }
+        n += 1.0;
+        for k in 0..F {
+            sum[k] += f[k] as f64;
+            sq[k] += (f[k] as f64).powi(2);
+        }
+    }
+    let n = n.max(1.0);
+    let mean: [f32; F] = core::array::from_fn(|k| (sum[k] / n) as f32);
+    let inv_std = core::array::from_fn(|k| {
+        let var = (sq[k] / n - (sum[k] / n).powi(2)).max(0.0);
+        (1.0 / var.sqrt().max(1e-3)) as f32
+    });
+    PoseNorm { mean, inv_std }
+}
+
+/// The first `F` features of a frame.
+pub fn project<const F: usize>(f: &[f32; FULL]) -> [f32; F] {
+    core::array::from_fn(|k| f[k])
+}
+
+/// Network inputs at every gate emission of a set of sequences, with their labels.
+#[derive(Clone, Debug, Default)]
+pub struct Samples {
+    /// Inputs, `len × dim`, row-major.
+    pub x: Vec<f32>,
+    /// Input size.
+    pub dim: usize,
+    /// Stroke gesture per sample.
+    pub stroke: Vec<Option<u8>>,
+    /// Preparation per sample.
+    pub preparation: Vec<bool>,
+    /// Retraction per sample.
+    pub retraction: Vec<bool>,
+}
+
+impl Samples {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.stroke.len()
+    }
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.stroke.is_empty()
+    }
+    fn row(&self, i: usize) -> &[f32] {
+        &self.x[i * self.dim..(i + 1) * self.dim]
+    }
+    /// The target of sample `i` for a network of `role`.
+    pub fn target(&self, i: usize, role: Role) -> bool {
+        match role {
+            Role::Gesture { gesture, .. } => self.stroke[i] == Some(gesture),
+            Role::Preparation => self.preparation[i],
+            Role::Retraction => self.retraction[i],
+        }
+    }
+}
+
+/// Runs the core's gate and window over each sequence and collects the window at every
+/// emission (once the window is full).
+pub fn windows<const F: usize, const I: usize>(
+    seqs: &[Sequence],
+    norm: &PoseNorm<F>,
+    gate: GateConfig,
+    cfg: &TrainConfig,
+) -> Result<Samples> {
+    let mut s = Samples {
+        dim: I,
+        ..Samples::default()
+    };
+    for seq in seqs {
+        let labels = label(seq, cfg);
+        let mut g = Gate::<F>::new(gate).map_err(|e| anyhow::anyhow!("gate: {e}"))?;
+        let mut w = Window::<F, WINDOW>::default();
+        for (t, f) in seq.frames.iter().enumerate() {
+            let Some(f) = f else {
+                g.gap();
+                continue;
+            };
+            let z = norm.apply(&project::<F>(f));
+            if g.push(&z) == Decision::Emit {
+                w.push(&z);
+                if w.is_full() {
+                    let x: [f32; I] = w.input();
+                    s.x.extend_from_slice(&x);
+                    s.stroke.push(labels.stroke[t]);
+                    s.preparation.push(labels.preparation[t]);
+                    s.retraction.push(labels.retraction[t]);
+                }
+            }
+        }
+    }
+    Ok(s)
+}
+
+/// A trainable network of the thesis's shape with runtime sizes; parameters flat in the order
+/// `w1 (H1×I) | b1 | w2 (H2×H1) | b2 | w3 (H2) | b3`.
+#[derive(Clone, Debug)]
+pub struct TrainNet {
+    /// Inputs.
+    pub inputs: usize,
+    /// Parameters.
+    pub p: Vec<f32>,
+}
+
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0f32; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut t: f32 = acc.iter().sum();
+    for (x, y) in ra.iter().zip(rb) {
+        t += x * y;
+    }
+    t
+}
+
+fn axpy(y: &mut [f32], a: f32, x: &[f32]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}
+
+struct Scratch {
+    a1: Vec<f32>,
+    a2: Vec<f32>,
+    d1: Vec<f32>,
+    d2: Vec<f32>,
+}
+
+impl TrainNet {
+    /// Weights uniform in `±2.4/(fan-in+1)` (the thesis's initialisation), biases likewise.
+    pub fn new(inputs: usize, rng: &mut Pcg32) -> Self {
+        let mut p = Vec::with_capacity(Mlp::<1, H1, H2>::PARAMS + (inputs - 1) * H1);
+        let mut layer = |fan_in: usize, count: usize, p: &mut Vec<f32>| {
+            let a = 2.4 / (fan_in as f32 + 1.0);
+            for _ in 0..count {
+                let u = (rng.next_u32() >> 8) as f32 / 16_777_216.0;
+                p.push(a * (2.0 * u - 1.0));
+            }
+        };
+        layer(inputs, H1 * inputs + H1, &mut p);
+        layer(H1, H2 * H1 + H2, &mut p);
+        layer(H2, H2 + 1, &mut p);
+        TrainNet { inputs, p }
+    }
+
+    fn offsets(&self) -> [usize; 6] {
+        let i = self.inputs;
+        let w1 = 0;
+        let b1 = w1 + H1 * i;
+        let w2 = b1 + H1;
+        let b2 = w2 + H2 * H1;
+        let w3 = b2 + H2;
+        let b3 = w3 + H2;
+        [w1, b1, w2, b2, w3, b3]
+    }
+
+    fn scratch() -> Scratch {
+        Scratch {
+            a1: vec![0.0; H1],
+            a2: vec![0.0; H2],
+            d1: vec![0.0; H1],
+            d2: vec![0.0; H2],
+        }
+    }
+
+    fn forward(&self, x: &[f32], s: &mut Scratch) -> f32 {
+        let [w1, b1, w2, b2, w3, b3] = self.offsets();
+        let i = self.inputs;
+        for j in 0..H1 {
+            s.a1[j] = sigmoid(dot(&self.p[w1 + j * i..w1 + (j + 1) * i], x) + self.p[b1 + j]);
+        }
+        for j in 0..H2 {
+            s.a2[j] = sigmoid(dot(&self.p[w2 + j * H1..w2 + (j + 1) * H1], &s.a1) + self.p[b2 + j]);
+        }
+        sigmoid(dot(&self.p[w3..w3 + H2], &s.a2) + self.p[b3])
+    }
+
+    /// Adds the gradient of the loss for one sample (with `dz3` the derivative at the output's
+    /// pre-activation) into `g`.
+    fn backward(&self, x: &[f32], s: &mut Scratch, dz3: f32, g: &mut [f32]) {
+        let [w1, b1, w2, b2, w3, b3] = self.offsets();
+        let i = self.inputs;
+        g[b3] += dz3;
+        axpy(&mut g[w3..w3 + H2], dz3, &s.a2);
+        for j in 0..H2 {
+            s.d2[j] = dz3 * self.p[w3 + j] * s.a2[j] * (1.0 - s.a2[j]);
+        }
+        s.d1.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..H2 {
+            let d = s.d2[j];
+            g[b2 + j] += d;
+            axpy(&mut g[w2 + j * H1..w2 + (j + 1) * H1], d, &s.a1);
+            axpy(&mut s.d1, d, &self.p[w2 + j * H1..w2 + (j + 1) * H1]);
+        }
+        for j in 0..H1 {
+            let d = s.d1[j] * s.a1[j] * (1.0 - s.a1[j]);
+            g[b1 + j] += d;
+            axpy(&mut g[w1 + j * i..w1 + (j + 1) * i], d, x);
+        }
+    }
+
+    /// Copies the parameters into a core network of matching shape.
+    pub fn to_core<const I: usize>(&self, m: &mut Mlp<I, H1, H2>) -> Result<()> {
+        if self.inputs != I {
+            bail!("network has {} inputs, the model type {I}", self.inputs);
+        }
+        let [w1, b1, w2, b2, w3, b3] = self.offsets();
+        // core layers are input-major: weight[i][j]
+        for j in 0..H1 {
+            for i in 0..I {
+                m.l1.weight[i][j] = self.p[w1 + j * I + i];
+            }
+            m.l1.bias[j] = self.p[b1 + j];
+        }
+        for j in 0..H2 {
+            for i in 0..H1 {
+                m.l2.weight[i][j] = self.p[w2 + j * H1 + i];
+            }
+            m.l2.bias[j] = self.p[b2 + j];
+            m.out.weight[j][0] = self.p[w3 + j];
+        }
+        m.out.bias[0] = self.p[b3];
+        Ok(())
+    }
+}
+
+/// The loss history of one network.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Curve {
+    /// The network's name.
+    pub name: String,
+    /// Training loss per epoch.
+    pub train: Vec<f32>,
+    /// Validation loss per epoch (empty for the thesis optimiser).
+    pub validation: Vec<f32>,
+    /// Epoch whose weights were kept.
+    pub kept_epoch: usize,
+}
+
+/// Indices of the samples a network trains on: every positive, every hard negative (a stroke
+/// sample of another gesture), and random other negatives up to `negatives` in all.
+fn pick(s: &Samples, role: Role, negatives: usize, rng: &mut Pcg32) -> Vec<usize> {
+    let (mut pos, rest): (Vec<usize>, Vec<usize>) = (0..s.len()).partition(|&i| s.target(i, role));
+    let (hard, mut neg): (Vec<usize>, Vec<usize>) =
+        rest.into_iter().partition(|&i| s.stroke[i].is_some());
+    let negatives = negatives.saturating_sub(hard.len());
+    pos.extend(hard);
+    // partial Fisher–Yates for the negatives
+    let k = negatives.min(neg.len());
+    for a in 0..k {
+        let b = a + (rng.next_u64() % (neg.len() - a) as u64) as usize;
+        neg.swap(a, b);
+    }
+    neg.truncate(k);
+    pos.extend(neg);
+    pos.sort_unstable();
+    pos
+}
+
+fn shuffle(v: &mut [usize], rng: &mut Pcg32) {
+    for a in (1..v.len()).rev() {
+        let b = (rng.next_u64() % (a as u64 + 1)) as usize;
+        v.swap(a, b);
+    }
+}
+
+/// Mean loss over `idx` (cross-entropy weighted by `w_pos` for Adam, squared error for the
+/// thesis optimiser).
+fn mean_loss(net: &TrainNet, s: &Samples, idx: &[usize], role: Role, ce: bool, w_pos: f32) -> f32 {
+    let mut sc = TrainNet::scratch();
+    let (mut tot, mut wsum) = (0f64, 0f64);
+    for &i in idx {
+        let y = net.forward(s.row(i), &mut sc);
+        let t = s.target(i, role);
+        if ce {
+            let w = if t { w_pos } else { 1.0 };
+            let p = if t { y } else { 1.0 - y };
+            tot += (w * -(p.max(1e-7)).ln()) as f64;
+            wsum += w as f64;
+        } else {
+            let d = y - if t { 1.0 } else { 0.0 };
+            tot += (d * d) as f64;
+            wsum += 1.0;
+        }
+    }
+    (tot / wsum.max(1.0)) as f32
+}
+
+/// Trains one network for `role` on `train`, validating on `val`.
+pub fn train_one(
+    train: &Samples,
+    val: &Samples,
+    role: Role,
+    cfg: &TrainConfig,
+    index: u64,
+    name: &str,
+) -> (TrainNet, Curve) {
+    let mut rng = Pcg32::seed_from_u64(cfg.seed.wrapping_mul(1_000_003).wrapping_add(index));
+    let mut net = TrainNet::new(train.dim, &mut rng);
+    let mut idx = pick(train, role, cfg.negatives, &mut rng);
+    let vidx = pick(val, role, cfg.negatives / 3, &mut rng);
+    let npos = idx
+        .iter()
+        .filter(|&&i| train.target(i, role))
+        .count()
+        .max(1);
+    // class balancing, softened: the square root of the negative/positive ratio
+    let w_pos = ((idx.len() - npos.min(idx.len())) as f32 / npos as f32)
+        .sqrt()
+        .clamp(1.0, 10.0);
+    let mut curve = Curve {
+        name: name.to_string(),
+        ..Curve::default()
+    };
+    let mut sc = TrainNet::scratch();
+    let mut g = vec![0f32; net.p.len()];
+    match cfg.optimizer {
+        Optimizer::Thesis {
+            lr,
+            momentum,
+            target_mse,
+            max_epochs,
+        } => {
+            let mut v = vec![0f32; net.p.len()];
+            for epoch in 0..max_epochs {
+                shuffle(&mut idx, &mut rng);
+                let mut sse = 0f64;
+                for &i in &idx {
+                    g.iter_mut().for_each(|x| *x = 0.0);
+                    let x = train.row(i);
+                    let y = net.forward(x, &mut sc);
+                    let t = if train.target(i, role) { 1.0 } else { 0.0 };
+                    sse += ((y - t) * (y - t)) as f64;
+                    net.backward(x, &mut sc, (y - t) * y * (1.0 - y), &mut g);
+                    for ((p, vi), gi) in net.p.iter_mut().zip(v.iter_mut()).zip(&g) {
+                        *vi = momentum * *vi - lr * gi;
+                        *p += *vi;
+                    }
+                }
+                let mse = (sse / idx.len().max(1) as f64) as f32;
+                curve.train.push(mse);
+                curve.kept_epoch = epoch;
+                if mse < target_mse {
+                    break;
+                }
+            }
+        }
+        Optimizer::Adam {
+            lr,
+            batch,
+            max_epochs,
+            patience,
+            weight_decay,
+        } => {
+            let (b1, b2, eps) = (0.9f32, 0.999f32, 1e-8f32);
+            let mut m = vec![0f32; net.p.len()];
+            let mut v2 = vec![0f32; net.p.len()];
+            let mut step = 0i32;
+            let mut best = (f32::INFINITY, net.p.clone(), 0usize);
+            for epoch in 0..max_epochs {
+                shuffle(&mut idx, &mut rng);
+                let mut tot = 0f64;
+                let mut wsum = 0f64;
+                for chunk in idx.chunks(batch.max(1)) {
+                    g.iter_mut().for_each(|x| *x = 0.0);
+                    let mut bw = 0f32;
+                    for &i in chunk {
+                        let x = train.row(i);
+                        let y = net.forward(x, &mut sc);
+                        let t = train.target(i, role);
+                        let w = if t { w_pos } else { 1.0 };
+                        let tv = if t { 1.0 } else { 0.0 };
+                        let p = if t { y } else { 1.0 - y };
+                        tot += (w * -(p.max(1e-7)).ln()) as f64;
+                        wsum += w as f64;
+                        bw += w;
+                        net.backward(x, &mut sc, w * (y - tv), &mut g);
+                    }
+                    step += 1;
+                    let (c1, c2) = (1.0 - b1.powi(step), 1.0 - b2.powi(step));
+                    let inv = 1.0 / bw.max(1e-6);
+                    for k in 0..net.p.len() {
+                        let gk = g[k] * inv + weight_decay * net.p[k];
+                        m[k] = b1 * m[k] + (1.0 - b1) * gk;
+                        v2[k] = b2 * v2[k] + (1.0 - b2) * gk * gk;
+                        net.p[k] -= lr * (m[k] / c1) / ((v2[k] / c2).sqrt() + eps);
+                    }
+                }
+                curve.train.push((tot / wsum.max(1.0)) as f32);
+                let vl = if vidx.is_empty() {
+                    curve.train[epoch]
+                } else {
+                    mean_loss(&net, val, &vidx, role, true, w_pos)
+                };
+                curve.validation.push(vl);
+                if vl < best.0 {
+                    best = (vl, net.p.clone(), epoch);
+                } else if epoch >= best.2 + patience {
+                    break;
+                }
+            }
+            net.p = best.1;
+            curve.kept_epoch = best.2;
+        }
+    }
+    (net, curve)
+}
+
+/// The networks of a configuration: one per gesture (whole body) plus, when enabled, the
+/// preparation and retraction networks.
+pub fn roles(cfg: &TrainConfig) -> Vec<Role> {
+    let mut r: Vec<Role> = (0..GESTURES as u8)
+        .map(|g| Role::Gesture {
+            gesture: g,
+            hand: gesticam_core::gestures::Hand::Body,
+        })
+        .collect();
+    if cfg.phase_networks {
+        r.push(Role::Preparation);
+        r.push(Role::Retraction);
+    }
+    r
+}
+
+/// A short name of a network role.
+pub fn role_name(r: &Role) -> String {
+    match r {
+        Role::Gesture { gesture, hand } => format!("g{:02}_{hand:?}", gesture + 1).to_lowercase(),
+        Role::Preparation => "preparation".into(),
+        Role::Retraction => "retraction".into(),
+    }
+}
+
+/// Trains every network; `progress` shows a bar when true.
+pub fn train_all(
+    train: &Samples,
+    val: &Samples,
+    cfg: &TrainConfig,
+    progress: bool,
+) -> Vec<(Role, TrainNet, Curve)> {
+    let rs = roles(cfg);
+    let bar = if progress {
+        ProgressBar::new(rs.len() as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    if let Ok(st) =
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} networks {msg} ({elapsed})")
+    {
+        bar.set_style(st.progress_chars("=> "));
+    }
+    bar.set_prefix(format!("training {}", cfg.name));
+    let mut out = Vec::new();
+    for (k, r) in rs.iter().enumerate() {
+        let name = role_name(r);
+        bar.set_message(name.clone());
+        let (net, curve) = train_one(train, val, *r, cfg, k as u64, &name);
+        out.push((*r, net, curve));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    out
+}
+
+/// Default hand rules: every MSRC-12 network watches the whole body.
+pub fn default_rules() -> [HandRule; GESTURES] {
+    [HandRule::Either; GESTURES]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::features::TagFrame;
+
+    fn toy_seq() -> Sequence {
+        // hands at rest, then a movement of frames 20..40 with a tag at 30
+        let frames = (0..60)
+            .map(|t| {
+                let mut f = [0f32; FULL];
+                let moving = (20..40).contains(&t);
+                let x = if moving {
+                    (t - 20) as f32 * 0.05
+                } else if t >= 40 {
+                    1.0 - (t.min(50) - 40) as f32 * 0.1
+                } else {
+                    0.0
+                };
+                f[9] = x;
+                f[25] = if moving {
+                    0.05
+                } else if (40..50).contains(&t) {
+                    -0.1
+                } else {
+                    0.0
+                };
+                Some(f)
+            })
+            .collect();
+        Sequence {
+            name: "toy".into(),
+            subject: 1,
+            frames,
+            tags: vec![TagFrame {
+                frame: 30,
+                gesture: 2,
+            }],
+        }
+    }
+
+    #[test]
+    fn phases_surround_the_stroke() {
+        let cfg = TrainConfig::better();
+        let l = label(&toy_seq(), &cfg);
+        assert_eq!(l.stroke[30], Some(2));
+        assert_eq!(l.stroke[24], Some(2));
+        assert_eq!(l.stroke[23], None);
+        assert!(l.preparation[22] && l.preparation[20]);
+        assert!(!l.preparation[10], "rest is not preparation");
+        assert!(l.retraction[34] && l.retraction[45]);
+        assert!(!l.retraction[55]);
+    }
+
+    #[test]
+    fn training_is_deterministic_and_learns_a_toy_problem() {
+        let mut s = Samples {
+            dim: 3,
+            ..Samples::default()
+        };
+        let mut rng = Pcg32::seed_from_u64(1);
+        for k in 0..600 {
+            let a = (rng.next_u32() % 1000) as f32 / 500.0 - 1.0;
+            let b = (rng.next_u32() % 1000) as f32 / 500.0 - 1.0;
+            s.x.extend([a, b, 0.3]);
+            s.stroke.push((a * b > 0.1).then_some(0));
+            s.preparation.push(k % 2 == 0);
+            s.retraction.push(false);
+        }
+        let role = Role::Gesture {
+            gesture: 0,
+            hand: gesticam_core::gestures::Hand::Body,
+        };
+        let cfg = TrainConfig::better();
+        let (n1, c1) = train_one(&s, &s, role, &cfg, 0, "x");
+        let (n2, _) = train_one(&s, &s, role, &cfg, 0, "x");
+        assert_eq!(n1.p, n2.p);
+        assert!(c1.validation.last().unwrap() < &c1.validation[0]);
+        let mut sc = TrainNet::scratch();
+        let acc = (0..s.len())
+            .filter(|&i| (n1.forward(s.row(i), &mut sc) > 0.5) == s.target(i, role))
+            .count();
+        assert!(acc > 500, "accuracy {acc}/600");
+        let thesis = TrainConfig::thesis();
+        let (_, c) = train_one(&s, &s, role, &thesis, 0, "x");
+        assert!(!c.train.is_empty());
+    }
+
+    #[test]
+    fn configs_parse_and_name() {
+        let c = TrainConfig::from_toml("name = \"mine\"\nnegatives = 10\n[gate]\nlower = 0.2\nupper = 2.0\nidle_frames = 4\nmin_interval_frames = 1\n").unwrap();
+        assert_eq!(c.negatives, 10);
+        assert_eq!(c.gate.lower, 0.2);
+        assert_eq!(c.features, FeatureSet::Full);
+        let t = TrainConfig::from_toml("[optimizer]\nkind = \"thesis\"\nlr = 0.1\nmomentum = 0.8\ntarget_mse = 0.05\nmax_epochs = 3\n").unwrap();
+        assert!(matches!(t.optimizer, Optimizer::Thesis { .. }));
+        assert!(TrainConfig::from_toml("negatives = \"x\"").is_err());
+        assert!(TrainConfig::named("nope").is_err());
+        assert_eq!(
+            TrainConfig::named("no-phase").unwrap().phase_networks,
+            false
+        );
+    }
+}
