@@ -16,6 +16,7 @@
 //! - A network output that is NaN never wins (it counts as 0).
 //! - After an event for gesture `g`, `g` fires again only after its score fell below its
 //!   threshold (re-arming) and at least `refractory_frames` frames passed since any event.
+//!   An event is emitted `delay_frames` after its decision (at most one waits at a time).
 //! - Two-hand rules: a gesture whose rule is [`HandRule::Both`] scores the *minimum* of its left-
 //!   and right-hand networks (both hands must agree, e.g. attention = both hands waving hello);
 //!   [`HandRule::Either`] takes the maximum. Whole-body networks ([`Hand::Body`]) score directly.
@@ -158,6 +159,10 @@ pub struct DeciderConfig<const G: usize> {
     pub use_phase: bool,
     /// Per-gesture hand rules.
     pub rule: [HandRule; G],
+    /// Frames between the decision and the event's emission (0 = at once). A network that
+    /// recognises a stroke before its action point fires early; delaying moves the event
+    /// towards the action point while staying causal (the event of frame `t` is emitted at `t`).
+    pub delay_frames: u32,
 }
 
 /// One recognised gesture.
@@ -179,6 +184,7 @@ pub struct Decider<const G: usize> {
     armed: [bool; G],
     since: u32,
     frame: u32,
+    pending: Option<(u32, u8, f32)>,
 }
 
 fn finite_or_zero(x: f32) -> f32 {
@@ -193,14 +199,44 @@ impl<const G: usize> Decider<G> {
             armed: [true; G],
             since: u32::MAX,
             frame: 0,
+            pending: None,
         }
     }
     /// The configuration.
     pub fn config(&self) -> &DeciderConfig<G> {
         &self.cfg
     }
-    /// One frame: `scores` per gesture (None for a gap) and the phase scores.
+    /// One frame: `scores` per gesture (None for a gap) and the phase scores. Returns the event
+    /// due at this frame (decided `delay_frames` ago, or now when the delay is 0).
     pub fn step(&mut self, scores: Option<(&[f32; G], f32, f32)>) -> Option<Event> {
+        let frame = self.frame;
+        let gap = scores.is_none();
+        let decided = self.decide(scores);
+        if let (Some(e), None) = (decided, self.pending) {
+            self.pending = Some((
+                frame.saturating_add(self.cfg.delay_frames),
+                e.gesture,
+                e.score,
+            ));
+        }
+        if gap {
+            // a waiting event goes out on the next frame with a pose
+            return None;
+        }
+        match self.pending {
+            Some((due, gesture, score)) if due <= frame => {
+                self.pending = None;
+                Some(Event {
+                    frame,
+                    gesture,
+                    score,
+                })
+            }
+            _ => None,
+        }
+    }
+
+    fn decide(&mut self, scores: Option<(&[f32; G], f32, f32)>) -> Option<Event> {
         let frame = self.frame;
         self.frame = self.frame.saturating_add(1);
         self.since = self.since.saturating_add(1);
@@ -466,7 +502,24 @@ mod tests {
             refractory_frames: 4,
             use_phase,
             rule: [HandRule::Either, HandRule::Both],
+            delay_frames: 0,
         }
+    }
+
+    #[test]
+    fn delay_moves_events_later() {
+        let mut d = Decider::new(DeciderConfig {
+            delay_frames: 3,
+            ..decider(false)
+        });
+        let frames: std::vec::Vec<u32> = (0..8)
+            .filter_map(|k| {
+                let s = if k == 1 { [0.9, 0.0] } else { [0.1, 0.0] };
+                d.step(Some((&s, 0.0, 0.0)))
+            })
+            .map(|e| e.frame)
+            .collect();
+        assert_eq!(frames, [4]);
     }
 
     #[test]

@@ -71,6 +71,8 @@ pub struct Manifest {
     pub refractory_frames: u32,
     /// Whether the phase networks veto.
     pub use_phase: bool,
+    /// Frames between an event's decision and its emission.
+    pub delay_frames: u32,
     /// Per-gesture hand rules.
     pub rules: Vec<HandRule>,
     /// Subjects trained on.
@@ -136,6 +138,7 @@ impl Manifest {
             refractory_frames: self.refractory_frames,
             use_phase: self.use_phase,
             rule: core::array::from_fn(|g| self.rules[g]),
+            delay_frames: self.delay_frames,
         })
     }
 
@@ -343,8 +346,8 @@ fn fit_generic<const F: usize, const I: usize>(
     progress: bool,
 ) -> Result<(Manifest, NetSet<I>, Vec<Curve>)> {
     let norm = fit_norm::<F>(fit);
-    let ts = windows::<F, I>(fit, &norm, cfg.gate, cfg)?;
-    let vs = windows::<F, I>(val, &norm, cfg.gate, cfg)?;
+    let ts = windows::<F, I>(fit, &norm, cfg.gate, cfg, cfg.gate_passes)?;
+    let vs = windows::<F, I>(val, &norm, cfg.gate, cfg, 1)?;
     if ts.is_empty() {
         bail!("no training windows (are the sequences empty or all gaps?)");
     }
@@ -400,6 +403,7 @@ fn fit_generic<const F: usize, const I: usize>(
         thresholds: vec![0.5; GESTURES],
         refractory_frames: cfg.refractory_grid.first().copied().unwrap_or(20),
         use_phase: cfg.phase_networks,
+        delay_frames: 0,
         rules: default_rules().to_vec(),
         train_subjects: subjects(fit),
         validation_subjects: subjects(val),
@@ -450,9 +454,9 @@ pub fn fit(fit: &[Sequence], val: &[Sequence], cfg: &TrainConfig, progress: bool
     Ok(model)
 }
 
-/// Chooses the refractory period and per-gesture thresholds that maximise macro-F1 on `seqs`:
-/// for each refractory period of the grid, the best common threshold, then one pass of
-/// per-gesture coordinate ascent.
+/// Chooses the refractory period, the event delay and per-gesture thresholds that maximise
+/// macro-F1 on `seqs`: for each (refractory, delay) of the grids, the best common threshold,
+/// then one pass of per-gesture coordinate ascent.
 pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig) -> Result<()> {
     let never = DeciderConfig {
         threshold: [f32::INFINITY; GESTURES],
@@ -464,13 +468,18 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
     }
     let base = model.manifest.decider()?;
     let grid = &cfg.threshold_grid;
-    if grid.is_empty() || cfg.refractory_grid.is_empty() {
-        bail!("threshold_grid and refractory_grid must not be empty");
+    if grid.is_empty() || cfg.refractory_grid.is_empty() || cfg.delay_grid.is_empty() {
+        bail!("threshold_grid, refractory_grid and delay_grid must not be empty");
     }
     let mut best = (f64::NEG_INFINITY, base);
-    for &r in &cfg.refractory_grid {
+    let combos = cfg
+        .refractory_grid
+        .iter()
+        .flat_map(|&r| cfg.delay_grid.iter().map(move |&d| (r, d)));
+    for (r, delay) in combos {
         let mut d = DeciderConfig {
             refractory_frames: r,
+            delay_frames: delay,
             ..base
         };
         let mut cur = (f64::NEG_INFINITY, d);
@@ -497,6 +506,7 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
     }
     model.manifest.thresholds = best.1.threshold.to_vec();
     model.manifest.refractory_frames = best.1.refractory_frames;
+    model.manifest.delay_frames = best.1.delay_frames;
     model.manifest.validation_macro_f1 = best.0;
     Ok(())
 }

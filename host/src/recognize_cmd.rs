@@ -24,7 +24,7 @@ pub struct TrainArgs {
     /// A TOML training configuration (fields missing take the `better` defaults).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// A built-in configuration instead: better, thesis, no-features, no-gate, no-phase.
+    /// A built-in configuration instead: better, thesis, thesis-unbalanced, with-gate, no-features, no-phase.
     #[arg(long, conflicts_with = "config")]
     pub preset: Option<String>,
     /// The model folder to write.
@@ -50,6 +50,9 @@ pub struct EvalArgs {
     /// Run the int16 fixed-point networks instead of f32.
     #[arg(long)]
     pub fixed: bool,
+    /// Also write every event and tag as CSV (`sequence,kind,frame,gesture`) to this file.
+    #[arg(long)]
+    pub events: Option<PathBuf>,
 }
 
 /// `gesticam cv`.
@@ -66,7 +69,7 @@ pub struct CvArgs {
     pub fold_size: usize,
     /// Configurations to cross-validate (built-in names or TOML files); `better` is also
     /// evaluated with its int16 networks (the fixed-point ablation).
-    #[arg(long, default_value = "better,thesis,no-features,no-gate,no-phase")]
+    #[arg(long, default_value = "better,thesis,with-gate,no-features,no-phase")]
     pub configs: String,
     /// Print JSON.
     #[arg(long)]
@@ -194,6 +197,19 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     }
     let (c, ns) = model.evaluate(&seqs, a.fixed)?;
     let s = scores(&c);
+    if let Some(p) = &a.events {
+        use std::fmt::Write as _;
+        let mut out = String::from("sequence,kind,frame,gesture\n");
+        for q in &seqs {
+            for (f, g) in model.run(q, a.fixed)? {
+                let _ = writeln!(out, "{},event,{f},{}", q.name, g + 1);
+            }
+            for t in &q.tags {
+                let _ = writeln!(out, "{},tag,{},{}", q.name, t.frame, t.gesture + 1);
+            }
+        }
+        std::fs::write(p, out).with_context(|| format!("writing {}", p.display()))?;
+    }
     if a.json {
         let j = EvalJson {
             scores: &s,

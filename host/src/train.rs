@@ -90,7 +90,9 @@ pub struct TrainConfig {
     pub name: String,
     /// Features the networks see (full).
     pub features: FeatureSet,
-    /// Output gate (lower 0.8, upper 4.0, idle 15, min interval 1).
+    /// Output gate (default: fixed-rate, a pose every 6th frame — lower 0, upper `f32::MAX`,
+    /// idle 6, min interval 6 — which beat the motion gate on the validation subjects; the
+    /// `with-gate` preset uses the motion gate: lower 0.8, upper 4.0, idle 15).
     pub gate: GateConfig,
     /// Frames before an action point labelled as the gesture's stroke (6).
     pub stroke_before: usize,
@@ -112,6 +114,8 @@ pub struct TrainConfig {
     pub optimizer: Optimizer,
     /// Refractory periods tried on the validation subjects ([10, 20, 30]).
     pub refractory_grid: Vec<u32>,
+    /// Event delays tried on the validation subjects, frames ([0, 4, 8, 12]).
+    pub delay_grid: Vec<u32>,
     /// Thresholds tried on the validation subjects (0.3 to 0.95 by 0.05, 0.97, 0.99).
     pub threshold_grid: Vec<f32>,
     /// How many of the training subjects (the highest-numbered) are held out for early stopping
@@ -119,6 +123,19 @@ pub struct TrainConfig {
     pub validation_subjects: usize,
     /// Seed of every random choice (5).
     pub seed: u64,
+    /// Gate augmentation: the training sequences are gated this many times, pass `k` starting
+    /// `2k` frames late with the lower threshold scaled by `1 + 0.15·(k mod 3 − 1)·[k>0]`, so
+    /// the networks see the different windows one motion can give (1 = off, the default: it
+    /// did not help on the validation subjects).
+    pub gate_passes: usize,
+    /// Uniform noise of this standard deviation added to every standardised training input,
+    /// drawn afresh each epoch (0 = off, the default: it did not help on the validation
+    /// subjects).
+    pub input_noise: f32,
+    /// Repeat every positive sample so positives and negatives are equally many (false; the
+    /// thesis preset sets it: online backpropagation on the squared error has no class weights,
+    /// and without balancing it converges to "never" within one epoch).
+    pub oversample_positives: bool,
 }
 
 impl Default for TrainConfig {
@@ -134,12 +151,7 @@ impl TrainConfig {
         TrainConfig {
             name: "better".into(),
             features: FeatureSet::Full,
-            gate: GateConfig {
-                lower: 0.8,
-                upper: 4.0,
-                idle_frames: 15,
-                min_interval_frames: 1,
-            },
+            gate: fixed_rate(6),
             stroke_before: 6,
             stroke_after: 3,
             phase_networks: true,
@@ -155,34 +167,43 @@ impl TrainConfig {
                 weight_decay: 1e-3,
             },
             refractory_grid: vec![10, 20, 30],
+            delay_grid: vec![0, 4, 8, 12],
             threshold_grid: (6..=19)
                 .map(|k| k as f32 * 0.05)
                 .chain([0.97, 0.99])
                 .collect(),
             validation_subjects: 2,
             seed: 5,
+            gate_passes: 1,
+            input_noise: 0.0,
+            oversample_positives: false,
         }
     }
 
-    /// The thesis's configuration: its nine features, the gate, phase networks, online
-    /// backpropagation with momentum (lr 0.1, momentum 0.8, MSE, stop at 0.05).
+    /// The thesis's configuration: its nine features, the motion gate, phase networks, online
+    /// backpropagation with momentum (lr 0.1, momentum 0.8, MSE, stop at 0.05, at most 10
+    /// epochs) on balanced examples (positives repeated, 8000 negatives).
     pub fn thesis() -> Self {
         TrainConfig {
             name: "thesis".into(),
             features: FeatureSet::Thesis,
+            gate: motion_gate(),
+            negatives: 8000,
+            oversample_positives: true,
             optimizer: Optimizer::Thesis {
                 lr: 0.1,
                 momentum: 0.8,
                 target_mse: 0.05,
-                max_epochs: 30,
+                max_epochs: 10,
             },
             ..TrainConfig::better()
         }
     }
 
     /// A named built-in configuration: `better`, `thesis`, or an ablation of `better`:
-    /// `no-features` (thesis features), `no-gate` (fixed-rate windows, every 6th frame, about the gate's mean rate),
-    /// `no-phase` (no preparation/retraction networks).
+    /// `no-features` (thesis features), `with-gate` (the motion gate instead of fixed-rate
+    /// windows), `no-phase` (no preparation/retraction networks), `thesis-unbalanced` (the
+    /// thesis without balancing).
     pub fn named(name: &str) -> Result<Self> {
         let b = TrainConfig::better();
         Ok(match name {
@@ -193,15 +214,15 @@ impl TrainConfig {
                 features: FeatureSet::Thesis,
                 ..b
             },
-            "no-gate" => TrainConfig {
+            "with-gate" => TrainConfig {
                 name: name.into(),
-                gate: GateConfig {
-                    lower: 0.0,
-                    upper: f32::MAX,
-                    idle_frames: 6,
-                    min_interval_frames: 6,
-                },
+                gate: motion_gate(),
                 ..b
+            },
+            "thesis-unbalanced" => TrainConfig {
+                name: name.into(),
+                oversample_positives: false,
+                ..TrainConfig::thesis()
             },
             "no-phase" => TrainConfig {
                 name: name.into(),
@@ -209,7 +230,7 @@ impl TrainConfig {
                 ..b
             },
             other => bail!(
-                "unknown configuration {other:?} (better, thesis, no-features, no-gate, no-phase)"
+                "unknown configuration {other:?} (better, thesis, thesis-unbalanced, no-features, with-gate, no-phase)"
             ),
         })
     }
@@ -217,6 +238,27 @@ impl TrainConfig {
     /// Reads a TOML configuration; missing fields take the [`TrainConfig::better`] defaults.
     pub fn from_toml(text: &str) -> Result<Self> {
         Ok(toml::from_str(text)?)
+    }
+}
+
+/// A gate that emits exactly every `n`-th frame (lower 0, no jump rejection).
+pub fn fixed_rate(n: u32) -> GateConfig {
+    GateConfig {
+        lower: 0.0,
+        upper: f32::MAX,
+        idle_frames: n,
+        min_interval_frames: n,
+    }
+}
+
+/// The thesis's motion gate with the thresholds chosen on the validation subjects (lower 0.8,
+/// upper 4.0 standardised RMS units, idle 15 frames).
+pub fn motion_gate() -> GateConfig {
+    GateConfig {
+        lower: 0.8,
+        upper: 4.0,
+        idle_frames: 15,
+        min_interval_frames: 1,
     }
 }
 
@@ -371,23 +413,37 @@ impl Samples {
     }
 }
 
-/// Runs the core's gate and window over each sequence and collects the window at every
-/// emission (once the window is full).
+/// Runs the core's gate and window over each sequence (`passes` times, see
+/// [`TrainConfig::gate_passes`]) and collects the window at every emission (once the window is
+/// full).
 pub fn windows<const F: usize, const I: usize>(
     seqs: &[Sequence],
     norm: &PoseNorm<F>,
     gate: GateConfig,
     cfg: &TrainConfig,
+    passes: usize,
 ) -> Result<Samples> {
     let mut s = Samples {
         dim: I,
         ..Samples::default()
     };
-    for seq in seqs {
+    for (seq, pass) in seqs
+        .iter()
+        .flat_map(|q| (0..passes.max(1)).map(move |k| (q, k)))
+    {
         let labels = label(seq, cfg);
-        let mut g = Gate::<F>::new(gate).map_err(|e| anyhow::anyhow!("gate: {e}"))?;
+        let scale = if pass == 0 {
+            1.0
+        } else {
+            1.0 + 0.15 * ((pass % 3) as f32 - 1.0)
+        };
+        let g_cfg = GateConfig {
+            lower: gate.lower * scale,
+            ..gate
+        };
+        let mut g = Gate::<F>::new(g_cfg).map_err(|e| anyhow::anyhow!("gate: {e}"))?;
         let mut w = Window::<F, WINDOW>::default();
-        for (t, f) in seq.frames.iter().enumerate() {
+        for (t, f) in seq.frames.iter().enumerate().skip(2 * pass) {
             let Some(f) = f else {
                 g.gap();
                 continue;
@@ -619,6 +675,18 @@ pub fn train_one(
     let mut rng = Pcg32::seed_from_u64(cfg.seed.wrapping_mul(1_000_003).wrapping_add(index));
     let mut net = TrainNet::new(train.dim, &mut rng);
     let mut idx = pick(train, role, cfg.negatives, &mut rng);
+    if cfg.oversample_positives {
+        let pos: Vec<usize> = idx
+            .iter()
+            .copied()
+            .filter(|&i| train.target(i, role))
+            .collect();
+        let neg = idx.len() - pos.len();
+        if !pos.is_empty() {
+            let extra = neg.saturating_sub(pos.len());
+            idx.extend(pos.iter().cycle().take(extra));
+        }
+    }
     let vidx = pick(val, role, cfg.negatives / 3, &mut rng);
     let npos = idx
         .iter()
@@ -682,11 +750,21 @@ pub fn train_one(
                 shuffle(&mut idx, &mut rng);
                 let mut tot = 0f64;
                 let mut wsum = 0f64;
+                let mut noisy = vec![0f32; train.dim];
+                let amp = cfg.input_noise * 3f32.sqrt();
                 for chunk in idx.chunks(batch.max(1)) {
                     g.iter_mut().for_each(|x| *x = 0.0);
                     let mut bw = 0f32;
                     for &i in chunk {
-                        let x = train.row(i);
+                        let x = if amp > 0.0 {
+                            for (n, v) in noisy.iter_mut().zip(train.row(i)) {
+                                let u = (rng.next_u32() >> 8) as f32 / 8_388_608.0 - 1.0;
+                                *n = v + amp * u;
+                            }
+                            &noisy[..]
+                        } else {
+                            train.row(i)
+                        };
                         let y = net.forward(x, &mut sc);
                         let t = train.target(i, role);
                         let w = if t { w_pos } else { 1.0 };
@@ -873,6 +951,30 @@ mod tests {
         let thesis = TrainConfig::thesis();
         let (_, c) = train_one(&s, &s, role, &thesis, 0, "x");
         assert!(!c.train.is_empty());
+    }
+
+    #[test]
+    fn host_training_to_blob_to_core_inference() {
+        let mut rng = Pcg32::seed_from_u64(3);
+        let net = TrainNet::new(I_THESIS, &mut rng);
+        let mut m = Box::new(Mlp::<I_THESIS, H1, H2>::ZERO);
+        net.to_core(&mut m).unwrap();
+        let mut buf = vec![0u8; 1 << 16];
+        let n = gesticam_core::mlp::blob::write_f32(&m, &mut buf).unwrap();
+        let mut back = Box::new(Mlp::<I_THESIS, H1, H2>::ZERO);
+        gesticam_core::mlp::blob::load_f32(&buf[..n], &mut back).unwrap();
+        assert_eq!(back, m);
+        let mut sc = TrainNet::scratch();
+        for k in 0..50 {
+            let x: [f32; I_THESIS] =
+                core::array::from_fn(|i| ((i * 7 + k * 13) as f32 * 0.37).sin() * 2.0);
+            let host = net.forward(&x, &mut sc);
+            let core = back.score(&x);
+            // same sigmoid, different summation order
+            assert!((host - core).abs() < 1e-5, "{host} vs {core}");
+        }
+        let mut small = Box::new(Mlp::<I_FULL, H1, H2>::ZERO);
+        assert!(net.to_core(&mut small).is_err());
     }
 
     #[test]

@@ -349,6 +349,7 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
                 refractory_frames: 5,
                 use_phase: fixed,
                 rule: [HandRule::Either; recog::GESTURES],
+                delay_frames: if fixed { 4 } else { 0 },
             },
         };
         let nb: Vec<(Role, &[u8])> = roles
@@ -370,6 +371,7 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
             refractory_frames: 5,
             use_phase: false,
             rule: [HandRule::Either; recog::GESTURES],
+            delay_frames: 0,
         },
     };
     let bad_role = [(

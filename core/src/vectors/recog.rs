@@ -11,7 +11,7 @@
 //! - `gestures` (22) — the whole recogniser on a feature sequence. Input: a format byte (0 f32,
 //!   1 int16), gate (lower, upper f32; idle, min interval u32), standardisation (`FEATURES`
 //!   means, `FEATURES` reciprocal deviations), decider (`GESTURES` thresholds f32, refractory
-//!   u32, use-phase u8, `GESTURES` hand-rule bytes), `m` u32 networks each `(role kind u8,
+//!   u32, delay u32, use-phase u8, `GESTURES` hand-rule bytes), `m` u32 networks each `(role kind u8,
 //!   gesture u8, hand u8, blob)`, `t` u32 frames each `present u8` then (if 1) `FEATURES` f32.
 //!   Output: a status byte, then per frame the event byte (0 none, else gesture + 1), the gate
 //!   decision byte and the `m` raw network outputs (f32).
@@ -129,6 +129,7 @@ pub fn encode_gestures(
     w.f32s(&s.norm.inv_std)?;
     w.f32s(&s.decider.threshold)?;
     w.u32(s.decider.refractory_frames)?;
+    w.u32(s.decider.delay_frames)?;
     w.u8(u8::from(s.decider.use_phase))?;
     for r in &s.decider.rule {
         w.u8(match r {
@@ -236,6 +237,7 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
     };
     let threshold = r.f32s::<GESTURES>()?;
     let refractory_frames = r.u32()?;
+    let delay_frames = r.u32()?;
     let use_phase = r.u8()? != 0;
     let mut rule = [HandRule::Either; GESTURES];
     for x in rule.iter_mut() {
@@ -280,6 +282,7 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
                 refractory_frames,
                 use_phase,
                 rule,
+                delay_frames,
             },
         },
         roles,

@@ -1,0 +1,259 @@
+//! Gesture recognition end to end: bad input is refused with a clear error (never a panic),
+//! a trained model survives the blob round trip, and — on real MSRC-12 data when present — a
+//! small model trained on four subjects recognises a fifth, unseen one.
+
+use gesticam_core::gestures::{Hand, Role};
+use gesticam_host::features::{self, FULL, Sequence, TagFrame};
+use gesticam_host::model::{self, Model};
+use gesticam_host::train::{Optimizer, TrainConfig};
+use std::path::PathBuf;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gesticam-recog-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A synthetic sequence: a rest pose with a bump of gesture `g` every 60 frames.
+fn synthetic(subject: u32, g: u8, frames: usize) -> Sequence {
+    let mut tags = Vec::new();
+    let f = (0..frames)
+        .map(|t| {
+            let phase = t % 60;
+            if phase == 40 && t > 0 {
+                tags.push(TagFrame {
+                    frame: t,
+                    gesture: g,
+                });
+            }
+            let bump = if (25..45).contains(&phase) {
+                ((phase - 25) as f32 / 20.0 * std::f32::consts::PI).sin()
+            } else {
+                0.0
+            };
+            let mut v = [0f32; FULL];
+            for (k, x) in v.iter_mut().enumerate() {
+                let active = k % 12 == g as usize;
+                *x = 0.05 * ((t + k) as f32 * 0.3).sin() + if active { 2.0 * bump } else { 0.0 };
+            }
+            v[25] = bump * 0.1;
+            Some(v)
+        })
+        .collect();
+    Sequence {
+        name: format!("syn{subject}_{g}"),
+        subject,
+        frames: f,
+        tags,
+    }
+}
+
+fn quick_config() -> TrainConfig {
+    TrainConfig {
+        negatives: 2000,
+        optimizer: Optimizer::Adam {
+            lr: 0.003,
+            batch: 32,
+            max_epochs: 6,
+            patience: 2,
+            weight_decay: 1e-4,
+        },
+        ..TrainConfig::better()
+    }
+}
+
+fn synthetic_model() -> (Model, Vec<Sequence>) {
+    let seqs: Vec<Sequence> = (1..=3)
+        .flat_map(|s| (0..3).map(move |g| synthetic(s, g, 600)))
+        .collect();
+    let m = model::train_on(&seqs, &[1, 2, 3], &quick_config(), false).unwrap();
+    (m, seqs)
+}
+
+#[test]
+fn model_round_trip_and_refusals() {
+    let (m, seqs) = synthetic_model();
+    assert_eq!(m.manifest.nets.len(), 14);
+    let dir = tmp("model");
+    m.save(&dir).unwrap();
+    assert!(dir.join("loss.png").exists());
+    let back = Model::load(&dir).unwrap();
+    for s in &seqs[..3] {
+        assert_eq!(back.run(s, false).unwrap(), m.run(s, false).unwrap());
+        assert_eq!(back.run(s, true).unwrap(), m.run(s, true).unwrap());
+    }
+    // the synthetic gestures are learnt
+    let (c, _) = back.evaluate(&seqs, false).unwrap();
+    let tp: u32 = c.tp.iter().sum();
+    let tags: usize = seqs.iter().map(|s| s.tags.len()).sum();
+    assert!(tp as usize * 2 > tags, "{tp} of {tags} tags found");
+
+    // a blob of another version
+    let f = dir.join(&back.manifest.nets[0].f32_file);
+    let mut bytes = std::fs::read(&f).unwrap();
+    bytes[4] = 9;
+    std::fs::write(&f, &bytes).unwrap();
+    let e = Model::load(&dir).err().unwrap().to_string();
+    assert!(
+        e.contains("g01_body.f32.gcnn") && e.contains("version 9"),
+        "{e}"
+    );
+    // a blob of another shape (a thesis-feature network where an all-feature one belongs)
+    let thesis = TrainConfig {
+        features: gesticam_host::train::FeatureSet::Thesis,
+        ..quick_config()
+    };
+    let small = model::train_on(&seqs, &[1, 2, 3], &thesis, false).unwrap();
+    let dir2 = tmp("small");
+    small.save(&dir2).unwrap();
+    std::fs::copy(dir2.join("g01_body.f32.gcnn"), &f).unwrap();
+    let e = Model::load(&dir).err().unwrap().to_string();
+    assert!(
+        e.contains("layer 0") && e.contains("45x25") && e.contains("155x25"),
+        "{e}"
+    );
+    // a truncated int16 blob
+    std::fs::copy(dir2.join("g01_body.f32.gcnn"), dir2.join("keep")).unwrap();
+    let q = dir2.join("g02_body.q15.gcnn");
+    let b = std::fs::read(&q).unwrap();
+    std::fs::write(&q, &b[..b.len() - 3]).unwrap();
+    let e = Model::load(&dir2).err().unwrap().to_string();
+    assert!(
+        e.contains("g02_body.q15.gcnn") && e.contains("parameter bytes"),
+        "{e}"
+    );
+    // a manifest of another version
+    let mj = dir2.join("model.json");
+    let text = std::fs::read_to_string(&mj)
+        .unwrap()
+        .replace("\"version\": 1", "\"version\": 7");
+    std::fs::write(&mj, text).unwrap();
+    let e = Model::load(&dir2).err().unwrap().to_string();
+    assert!(e.contains("version 7"), "{e}");
+}
+
+#[test]
+fn nan_and_gaps_in_features_are_defined() {
+    let (m, seqs) = synthetic_model();
+    let mut s = seqs[0].clone();
+    for t in (0..s.frames.len()).step_by(7) {
+        if let Some(f) = s.frames[t].as_mut() {
+            f[3] = f32::NAN;
+        }
+    }
+    for t in 100..130 {
+        s.frames[t] = None;
+    }
+    for fixed in [false, true] {
+        let ev = m.run(&s, fixed).unwrap();
+        assert!(
+            ev.iter()
+                .all(|(f, _)| *f % 7 != 0 && !(100..130).contains(f)),
+            "an event on a NaN or missing frame: {ev:?}"
+        );
+    }
+    // a sequence of NaN only never fires
+    let mut all_nan = seqs[0].clone();
+    all_nan
+        .frames
+        .iter_mut()
+        .flatten()
+        .for_each(|f| f[0] = f32::NAN);
+    assert!(m.run(&all_nan, false).unwrap().is_empty());
+}
+
+#[test]
+fn bad_files_are_refused_with_file_and_line() {
+    let dir = tmp("bad");
+    let good: String = (0..3)
+        .map(|t| {
+            let mut r = format!("{}", 1000 + t * 33000);
+            for k in 0..80 {
+                r.push_str(&format!(" {}", 0.1 + k as f32 * 0.01));
+            }
+            r + "\n"
+        })
+        .collect();
+    let csv = dir.join("P1_1_1_p03.csv");
+    std::fs::write(&csv, format!("{good}123 0.1 0.2 0.3\n")).unwrap();
+    let e = features::load_msrc12_sequence(&csv, None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("P1_1_1_p03.csv:4") && e.contains("truncated"),
+        "{e}"
+    );
+    std::fs::write(&csv, &good).unwrap();
+    let tags = dir.join("P1_1_1_p03.tagstream");
+    std::fs::write(&tags, "139167732109;G10 Change weapon\n").unwrap();
+    let e = features::load_msrc12_sequence(&csv, Some(&tags))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("P1_1_1_p03.tagstream:1") && e.contains("header"),
+        "{e}"
+    );
+    std::fs::write(&tags, "XQPCTick;Tag\n").unwrap();
+    assert!(features::load_msrc12_sequence(&csv, Some(&tags)).is_ok());
+    // a recording with a truncated frame line
+    let rec = dir.join("r.gcrec");
+    std::fs::write(
+        &rec,
+        "gesticam-recording 1\nsubject 1\nfeatures 9\nf 1 2 3 4 5 6 7 8\n",
+    )
+    .unwrap();
+    let e = features::load_dir(&dir, &[1]).unwrap_err().to_string();
+    // the folder holds a CSV, so it is read as MSRC-12; a recordings-only folder reads .gcrec
+    assert!(!e.is_empty());
+    let d2 = tmp("rec");
+    std::fs::copy(&rec, d2.join("r.gcrec")).unwrap();
+    let e = features::load_dir(&d2, &[1]).unwrap_err().to_string();
+    assert!(e.contains("r.gcrec:4") && e.contains("truncated"), "{e}");
+}
+
+#[test]
+fn roles_are_one_per_gesture_plus_phases() {
+    let r = gesticam_host::train::roles(&TrainConfig::better());
+    assert_eq!(r.len(), 14);
+    assert_eq!(
+        r[0],
+        Role::Gesture {
+            gesture: 0,
+            hand: Hand::Body
+        }
+    );
+    assert_eq!(r[13], Role::Retraction);
+}
+
+/// Real data: four subjects for training (two of them for validation), a fifth unseen.
+#[test]
+fn msrc12_unseen_subject() {
+    let Some(dir) = gesticam_host::data::find("msrc12", "recognition").unwrap() else {
+        return;
+    };
+    let seqs = features::load_msrc12(&dir, &[1, 2, 3, 4, 5]).unwrap();
+    let cfg = TrainConfig {
+        negatives: 6000,
+        ..TrainConfig::better()
+    };
+    let m = model::train_on(&seqs, &[1, 2, 3, 4], &cfg, false).unwrap();
+    let test: Vec<Sequence> = seqs.into_iter().filter(|s| s.subject == 5).collect();
+    let (c, ns) = m.evaluate(&test, false).unwrap();
+    let s = gesticam_host::eval::scores(&c);
+    println!(
+        "train p01-p04 (p03-p04 validation), test p05: macro-F1 {:.3}, arms {:.3}, {:.1} µs/frame",
+        s.macro_f1,
+        s.arms_macro_f1,
+        ns / 1e3
+    );
+    assert!(s.macro_f1 > 0.3, "macro-F1 {}", s.macro_f1);
+    let (cq, _) = m.evaluate(&test, true).unwrap();
+    let sq = gesticam_host::eval::scores(&cq);
+    assert!(
+        (sq.macro_f1 - s.macro_f1).abs() < 0.1,
+        "int16 {} vs f32 {}",
+        sq.macro_f1,
+        s.macro_f1
+    );
+}
