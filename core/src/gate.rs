@@ -25,6 +25,19 @@ pub struct GateConfig {
     /// Never emit more often than every this many frames (default 1; with `lower = 0` and a
     /// large `upper` this turns the gate into fixed-rate subsampling).
     pub min_interval_frames: u32,
+    /// Staggered copies of the gate the recogniser runs, 1 to
+    /// [`MAX_INTERLEAVE`] (default 1). Copy `k` starts at frame `k`, each feeds its own window;
+    /// with fixed-rate gating every `n` frames and `n` copies, a window of `K` poses `n`
+    /// frames apart ends at every frame. The gate itself ignores this field.
+    #[serde(default = "one")]
+    pub interleave: u32,
+}
+
+/// Most staggered gate copies.
+pub const MAX_INTERLEAVE: usize = 8;
+
+fn one() -> u32 {
+    1
 }
 
 impl Default for GateConfig {
@@ -34,6 +47,7 @@ impl Default for GateConfig {
             upper: 3.0,
             idle_frames: 8,
             min_interval_frames: 1,
+            interleave: 1,
         }
     }
 }
@@ -47,6 +61,8 @@ pub enum GateError {
     Thresholds,
     /// `min_interval_frames` is zero.
     Interval,
+    /// `interleave` is 0 or above [`MAX_INTERLEAVE`].
+    Interleave,
 }
 
 impl fmt::Display for GateError {
@@ -54,6 +70,9 @@ impl fmt::Display for GateError {
         match self {
             GateError::Thresholds => write!(f, "gate thresholds must satisfy 0 <= lower <= upper"),
             GateError::Interval => write!(f, "gate min_interval_frames must be at least 1"),
+            GateError::Interleave => {
+                write!(f, "gate interleave must be 1 to {MAX_INTERLEAVE}")
+            }
         }
     }
 }
@@ -93,6 +112,9 @@ impl<const F: usize> Gate<F> {
         }
         if cfg.min_interval_frames == 0 {
             return Err(GateError::Interval);
+        }
+        if cfg.interleave == 0 || cfg.interleave as usize > MAX_INTERLEAVE {
+            return Err(GateError::Interleave);
         }
         Ok(Gate {
             cfg,
@@ -174,6 +196,7 @@ mod tests {
             upper: 1.0,
             idle_frames: 5,
             min_interval_frames: 1,
+            interleave: 1,
         }
     }
 
@@ -201,7 +224,7 @@ mod tests {
                 ..cfg()
             })
             .unwrap();
-            let mut n = 0;
+            let mut n = 0u32;
             for k in 0..=steps {
                 if g.push(&path(k as f32 / steps as f32)) == Decision::Emit {
                     n += 1;
@@ -210,7 +233,7 @@ mod tests {
             n
         };
         let (slow, fast) = (run(400), run(100));
-        assert!((slow as i32 - fast as i32).abs() <= 1, "{slow} vs {fast}");
+        assert!(slow.abs_diff(fast) <= 1, "{slow} vs {fast}");
         assert!(slow >= 5);
     }
 
@@ -224,11 +247,15 @@ mod tests {
         let mut c = cfg();
         c.min_interval_frames = 0;
         assert_eq!(Gate::<2>::new(c).unwrap_err(), GateError::Interval);
+        let mut c = cfg();
+        c.interleave = 9;
+        assert_eq!(Gate::<2>::new(c).unwrap_err(), GateError::Interleave);
         let mut g = Gate::<1>::new(GateConfig {
             lower: 0.0,
             upper: f32::INFINITY,
             idle_frames: 100,
             min_interval_frames: 3,
+            interleave: 1,
         })
         .unwrap();
         let d: std::vec::Vec<_> = (0..7).map(|k| g.push(&[k as f32])).collect();

@@ -10,6 +10,10 @@
 //!
 //! Guarantees:
 //! - Causal: the output at frame `t` depends only on poses `≤ t`.
+//! - With `interleave = n`, `n` staggered gate copies (copy `k` starts at frame `k`) feed `n`
+//!   windows; the networks score whichever window a pose was just emitted into, so with
+//!   fixed-rate gating every `n` frames a window of `K` poses `n` frames apart ends at every
+//!   frame.
 //! - [`Recognizer::push`] is O(networks · parameters), allocates nothing and never panics. A
 //!   missing pose (`None`) or one holding NaN/∞ is a gap: the networks are not run, their last
 //!   outputs are cleared to 0 and no event is emitted on that frame.
@@ -21,7 +25,7 @@
 //!   and right-hand networks (both hands must agree, e.g. attention = both hands waving hello);
 //!   [`HandRule::Either`] takes the maximum. Whole-body networks ([`Hand::Body`]) score directly.
 
-use crate::gate::{Decision, Gate, GateConfig, GateError};
+use crate::gate::{Decision, Gate, GateConfig, GateError, MAX_INTERLEAVE};
 use crate::mlp::Network;
 use core::fmt;
 
@@ -244,10 +248,10 @@ impl<const G: usize> Decider<G> {
         let mut best: Option<(usize, f32)> = None;
         for (g, &s) in scores.iter().enumerate() {
             let s = finite_or_zero(s);
-            if s < self.cfg.threshold.get(g).copied().unwrap_or(1.0) {
-                if let Some(a) = self.armed.get_mut(g) {
-                    *a = true;
-                }
+            if s < self.cfg.threshold.get(g).copied().unwrap_or(1.0)
+                && let Some(a) = self.armed.get_mut(g)
+            {
+                *a = true;
             }
             if best.is_none_or(|(_, b)| s > b) {
                 best = Some((g, s));
@@ -334,8 +338,10 @@ pub struct Recognizer<
     Net,
 > {
     norm: PoseNorm<F>,
-    gate: Gate<F>,
-    window: Window<F, K>,
+    gates: [Gate<F>; MAX_INTERLEAVE],
+    windows: [Window<F, K>; MAX_INTERLEAVE],
+    copies: usize,
+    frame: u32,
     nets: &'a [Net],
     roles: &'a [Role],
     outputs: [f32; N],
@@ -378,16 +384,19 @@ where
             });
         }
         for r in roles {
-            if let Role::Gesture { gesture, .. } = r {
-                if usize::from(*gesture) >= G {
-                    return Err(RecognizerError::Gesture { gesture: *gesture });
-                }
+            if let Role::Gesture { gesture, .. } = r
+                && usize::from(*gesture) >= G
+            {
+                return Err(RecognizerError::Gesture { gesture: *gesture });
             }
         }
+        let g = Gate::new(gate).map_err(RecognizerError::Gate)?;
         Ok(Recognizer {
             norm,
-            gate: Gate::new(gate).map_err(RecognizerError::Gate)?,
-            window: Window::default(),
+            gates: core::array::from_fn(|_| g.clone()),
+            windows: core::array::from_fn(|_| Window::default()),
+            copies: (gate.interleave as usize).clamp(1, MAX_INTERLEAVE),
+            frame: 0,
             nets,
             roles,
             outputs: [0.0; N],
@@ -442,29 +451,54 @@ where
 
     /// One frame: a raw pose (`None` when no skeleton was seen).
     pub fn push(&mut self, pose: Option<&[f32; F]>) -> FrameOutput<G> {
-        let decision = match pose {
-            None => self.gate.gap(),
+        let frame = self.frame;
+        self.frame = self.frame.saturating_add(1);
+        let copies = self.copies;
+        let mut decision = Decision::Gap;
+        match pose {
+            None => {
+                for g in self.gates.iter_mut().take(copies) {
+                    g.gap();
+                }
+            }
             Some(p) => {
                 let z = self.norm.apply(p);
-                let d = self.gate.push(&z);
-                if d == Decision::Emit {
-                    self.window.push(&z);
-                    if self.window.is_full() {
-                        let x: [f32; I] = self.window.input();
-                        for (o, n) in self.outputs.iter_mut().zip(self.nets) {
-                            *o = n.score(&x);
+                let mut first = true;
+                for (k, (g, w)) in self
+                    .gates
+                    .iter_mut()
+                    .zip(self.windows.iter_mut())
+                    .take(copies)
+                    .enumerate()
+                {
+                    // copy k starts at frame k
+                    if (frame as usize) < k {
+                        continue;
+                    }
+                    let d = g.push(&z);
+                    if first || d == Decision::Emit {
+                        decision = d;
+                        first = false;
+                    }
+                    if d == Decision::Emit {
+                        w.push(&z);
+                        if w.is_full() {
+                            let x: [f32; I] = w.input();
+                            for (o, n) in self.outputs.iter_mut().zip(self.nets) {
+                                *o = n.score(&x);
+                            }
                         }
                     }
                 }
-                d
             }
-        };
+        }
         self.last = decision;
         let gap = matches!(decision, Decision::Gap | Decision::NonFinite);
         if gap {
             self.outputs = [0.0; N];
         }
-        if gap || !self.window.is_full() {
+        let ready = self.windows.iter().take(copies).any(|w| w.is_full());
+        if gap || !ready {
             let event = self.decider.step(None);
             return FrameOutput {
                 decision,
@@ -589,6 +623,7 @@ mod tests {
             upper: f32::INFINITY,
             idle_frames: 1,
             min_interval_frames: 1,
+            interleave: 1,
         };
         let mut r = Recognizer::<4, 1, 4, 2, 8, Probe>::new(
             PoseNorm::IDENTITY,

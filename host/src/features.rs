@@ -98,7 +98,7 @@ fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<[f32; 25]> {
     }
     let lateral = p(s, joint::SHOULDER_L).sub(p(s, joint::SHOULDER_R));
     let sw = lateral.norm();
-    if !(sw > 1e-3) {
+    if sw.is_nan() || sw <= 1e-3 {
         return None;
     }
     f[8] = libm::atan2f(lateral.z, -lateral.x);

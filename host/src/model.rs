@@ -346,8 +346,8 @@ fn fit_generic<const F: usize, const I: usize>(
     progress: bool,
 ) -> Result<(Manifest, NetSet<I>, Vec<Curve>)> {
     let norm = fit_norm::<F>(fit);
-    let ts = windows::<F, I>(fit, &norm, cfg.gate, cfg, cfg.gate_passes)?;
-    let vs = windows::<F, I>(val, &norm, cfg.gate, cfg, 1)?;
+    let ts = windows::<F, I>(fit, &norm, cfg.gate, cfg)?;
+    let vs = windows::<F, I>(val, &norm, cfg.gate, cfg)?;
     if ts.is_empty() {
         bail!("no training windows (are the sequences empty or all gaps?)");
     }

@@ -123,7 +123,7 @@ fn config_from(config: Option<&PathBuf>, preset: Option<&str>) -> Result<TrainCo
     }
 }
 
-fn load(dir: &PathBuf, subjects: &[u32]) -> Result<Vec<Sequence>> {
+fn load(dir: &std::path::Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
     let t0 = Instant::now();
     let s = load_dir(dir, subjects)?;
     eprintln!(

@@ -91,8 +91,9 @@ pub struct TrainConfig {
     /// Features the networks see (full).
     pub features: FeatureSet,
     /// Output gate (default: fixed-rate, a pose every 6th frame — lower 0, upper `f32::MAX`,
-    /// idle 6, min interval 6 — which beat the motion gate on the validation subjects; the
-    /// `with-gate` preset uses the motion gate: lower 0.8, upper 4.0, idle 15).
+    /// idle 6, min interval 6, no interleaving — which beat the motion gate, and 6 interleaved
+    /// copies, on the validation subjects; the `with-gate` preset uses the motion gate:
+    /// lower 0.8, upper 4.0, idle 15).
     pub gate: GateConfig,
     /// Frames before an action point labelled as the gesture's stroke (6).
     pub stroke_before: usize,
@@ -123,11 +124,6 @@ pub struct TrainConfig {
     pub validation_subjects: usize,
     /// Seed of every random choice (5).
     pub seed: u64,
-    /// Gate augmentation: the training sequences are gated this many times, pass `k` starting
-    /// `2k` frames late with the lower threshold scaled by `1 + 0.15·(k mod 3 − 1)·[k>0]`, so
-    /// the networks see the different windows one motion can give (1 = off, the default: it
-    /// did not help on the validation subjects).
-    pub gate_passes: usize,
     /// Uniform noise of this standard deviation added to every standardised training input,
     /// drawn afresh each epoch (0 = off, the default: it did not help on the validation
     /// subjects).
@@ -174,7 +170,6 @@ impl TrainConfig {
                 .collect(),
             validation_subjects: 2,
             seed: 5,
-            gate_passes: 1,
             input_noise: 0.0,
             oversample_positives: false,
         }
@@ -248,6 +243,7 @@ pub fn fixed_rate(n: u32) -> GateConfig {
         upper: f32::MAX,
         idle_frames: n,
         min_interval_frames: n,
+        interleave: 1,
     }
 }
 
@@ -259,6 +255,7 @@ pub fn motion_gate() -> GateConfig {
         upper: 4.0,
         idle_frames: 15,
         min_interval_frames: 1,
+        interleave: 1,
     }
 }
 
@@ -413,50 +410,48 @@ impl Samples {
     }
 }
 
-/// Runs the core's gate and window over each sequence (`passes` times, see
-/// [`TrainConfig::gate_passes`]) and collects the window at every emission (once the window is
-/// full).
+/// Runs the core's gate copies and windows over each sequence exactly as the recogniser does
+/// (copy `k` of `gate.interleave` starts at frame `k`) and collects every window a pose was
+/// emitted into, once full, labelled with the frame's targets.
 pub fn windows<const F: usize, const I: usize>(
     seqs: &[Sequence],
     norm: &PoseNorm<F>,
     gate: GateConfig,
     cfg: &TrainConfig,
-    passes: usize,
 ) -> Result<Samples> {
     let mut s = Samples {
         dim: I,
         ..Samples::default()
     };
-    for (seq, pass) in seqs
-        .iter()
-        .flat_map(|q| (0..passes.max(1)).map(move |k| (q, k)))
-    {
+    let copies = (gate.interleave as usize).max(1);
+    for seq in seqs {
         let labels = label(seq, cfg);
-        let scale = if pass == 0 {
-            1.0
-        } else {
-            1.0 + 0.15 * ((pass % 3) as f32 - 1.0)
-        };
-        let g_cfg = GateConfig {
-            lower: gate.lower * scale,
-            ..gate
-        };
-        let mut g = Gate::<F>::new(g_cfg).map_err(|e| anyhow::anyhow!("gate: {e}"))?;
-        let mut w = Window::<F, WINDOW>::default();
-        for (t, f) in seq.frames.iter().enumerate().skip(2 * pass) {
+        let mut gates = Vec::new();
+        for _ in 0..copies {
+            gates.push(Gate::<F>::new(gate).map_err(|e| anyhow::anyhow!("gate: {e}"))?);
+        }
+        let mut ws = vec![Window::<F, WINDOW>::default(); copies];
+        for (t, f) in seq.frames.iter().enumerate() {
             let Some(f) = f else {
-                g.gap();
+                gates.iter_mut().for_each(|g| {
+                    g.gap();
+                });
                 continue;
             };
             let z = norm.apply(&project::<F>(f));
-            if g.push(&z) == Decision::Emit {
-                w.push(&z);
-                if w.is_full() {
-                    let x: [f32; I] = w.input();
-                    s.x.extend_from_slice(&x);
-                    s.stroke.push(labels.stroke[t]);
-                    s.preparation.push(labels.preparation[t]);
-                    s.retraction.push(labels.retraction[t]);
+            for (k, (g, w)) in gates.iter_mut().zip(ws.iter_mut()).enumerate() {
+                if t < k {
+                    continue;
+                }
+                if g.push(&z) == Decision::Emit {
+                    w.push(&z);
+                    if w.is_full() {
+                        let x: [f32; I] = w.input();
+                        s.x.extend_from_slice(&x);
+                        s.stroke.push(labels.stroke[t]);
+                        s.preparation.push(labels.preparation[t]);
+                        s.retraction.push(labels.retraction[t]);
+                    }
                 }
             }
         }
@@ -938,7 +933,16 @@ mod tests {
             gesture: 0,
             hand: gesticam_core::gestures::Hand::Body,
         };
-        let cfg = TrainConfig::better();
+        let cfg = TrainConfig {
+            optimizer: Optimizer::Adam {
+                lr: 0.01,
+                batch: 16,
+                max_epochs: 60,
+                patience: 10,
+                weight_decay: 0.0,
+            },
+            ..TrainConfig::better()
+        };
         let (n1, c1) = train_one(&s, &s, role, &cfg, 0, "x");
         let (n2, _) = train_one(&s, &s, role, &cfg, 0, "x");
         assert_eq!(n1.p, n2.p);
@@ -987,9 +991,7 @@ mod tests {
         assert!(matches!(t.optimizer, Optimizer::Thesis { .. }));
         assert!(TrainConfig::from_toml("negatives = \"x\"").is_err());
         assert!(TrainConfig::named("nope").is_err());
-        assert_eq!(
-            TrainConfig::named("no-phase").unwrap().phase_networks,
-            false
-        );
+        assert!(!TrainConfig::named("no-phase").unwrap().phase_networks);
+        assert!(TrainConfig::named("thesis").unwrap().oversample_positives);
     }
 }

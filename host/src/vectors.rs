@@ -342,6 +342,7 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
                 upper: 6.0,
                 idle_frames: 10,
                 min_interval_frames: 1,
+                interleave: if fixed { 3 } else { 1 },
             },
             norm: PoseNorm::IDENTITY,
             decider: DeciderConfig {

@@ -53,10 +53,10 @@ fn quick_config() -> TrainConfig {
     TrainConfig {
         negatives: 2000,
         optimizer: Optimizer::Adam {
-            lr: 0.003,
-            batch: 32,
-            max_epochs: 6,
-            patience: 2,
+            lr: 0.005,
+            batch: 16,
+            max_epochs: 20,
+            patience: 4,
             weight_decay: 1e-4,
         },
         ..TrainConfig::better()
@@ -64,10 +64,10 @@ fn quick_config() -> TrainConfig {
 }
 
 fn synthetic_model() -> (Model, Vec<Sequence>) {
-    let seqs: Vec<Sequence> = (1..=3)
-        .flat_map(|s| (0..3).map(move |g| synthetic(s, g, 600)))
+    let seqs: Vec<Sequence> = (1..=4)
+        .flat_map(|s| (0..3).map(move |g| synthetic(s, g, 1800)))
         .collect();
-    let m = model::train_on(&seqs, &[1, 2, 3], &quick_config(), false).unwrap();
+    let m = model::train_on(&seqs, &[1, 2, 3, 4], &quick_config(), false).unwrap();
     (m, seqs)
 }
 
@@ -104,7 +104,7 @@ fn model_round_trip_and_refusals() {
         features: gesticam_host::train::FeatureSet::Thesis,
         ..quick_config()
     };
-    let small = model::train_on(&seqs, &[1, 2, 3], &thesis, false).unwrap();
+    let small = model::train_on(&seqs, &[1, 2, 3, 4], &thesis, false).unwrap();
     let dir2 = tmp("small");
     small.save(&dir2).unwrap();
     std::fs::copy(dir2.join("g01_body.f32.gcnn"), &f).unwrap();

@@ -9,7 +9,7 @@
 //!   window the int16 score, the f32 score and a byte that is 1 when they differ by at most the
 //!   int16 network's stated bound. Host and board must agree bit for bit on all of it.
 //! - `gestures` (22) — the whole recogniser on a feature sequence. Input: a format byte (0 f32,
-//!   1 int16), gate (lower, upper f32; idle, min interval u32), standardisation (`FEATURES`
+//!   1 int16), gate (lower, upper f32; idle, min interval, interleave u32), standardisation (`FEATURES`
 //!   means, `FEATURES` reciprocal deviations), decider (`GESTURES` thresholds f32, refractory
 //!   u32, delay u32, use-phase u8, `GESTURES` hand-rule bytes), `m` u32 networks each `(role kind u8,
 //!   gesture u8, hand u8, blob)`, `t` u32 frames each `present u8` then (if 1) `FEATURES` f32.
@@ -125,6 +125,7 @@ pub fn encode_gestures(
     w.f32s(&[s.gate.lower, s.gate.upper])?;
     w.u32(s.gate.idle_frames)?;
     w.u32(s.gate.min_interval_frames)?;
+    w.u32(s.gate.interleave)?;
     w.f32s(&s.norm.mean)?;
     w.f32s(&s.norm.inv_std)?;
     w.f32s(&s.decider.threshold)?;
@@ -230,6 +231,7 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
         upper,
         idle_frames: r.u32()?,
         min_interval_frames: r.u32()?,
+        interleave: r.u32()?,
     };
     let norm = PoseNorm {
         mean: r.f32s::<FEATURES>()?,
