@@ -495,6 +495,9 @@ pub struct TrainedVectorsArgs {
     /// Windows per network vector.
     #[arg(long, default_value_t = 50)]
     pub windows: usize,
+    /// Recogniser vectors to write: `f32`, `int16` or `both`.
+    #[arg(long, default_value = "both")]
+    pub formats: String,
     /// Output vector file.
     #[arg(long)]
     pub out: PathBuf,
@@ -537,22 +540,43 @@ pub fn trained_vectors(a: &TrainedVectorsArgs) -> Result<()> {
         .zip(set.f32.iter().zip(&set.q15))
         .map(|(e, (f, q))| (e.role, f, q))
         .collect();
-    let bytes = crate::vectors::generate_trained(&nets, settings, &windows, &frames)
+    let formats: &[bool] = match a.formats.as_str() {
+        "f32" => &[false],
+        "int16" => &[true],
+        "both" => &[false, true],
+        other => bail!("--formats {other:?}: expected f32, int16 or both"),
+    };
+    // the int16 error on these windows against each network's stated bound
+    let (mut worst, mut worst_ratio) = (0f32, 0f32);
+    for (_, f, q) in &nets {
+        for w in &windows {
+            let d = (q.score(w) - f.score(w)).abs();
+            worst = worst.max(d);
+            worst_ratio = worst_ratio.max(d / q.bound.max(f32::MIN_POSITIVE));
+        }
+    }
+    println!(
+        "int16 vs f32 on {} windows x {} networks: largest error {worst:.2e}, at most {:.1} % of the stated bound",
+        windows.len(),
+        nets.len(),
+        100.0 * worst_ratio
+    );
+    let bytes = crate::vectors::generate_trained(&nets, settings, &windows, &frames, formats)
         .map_err(|e| anyhow::anyhow!("generating vectors: {e}"))?;
     std::fs::write(&a.out, &bytes).with_context(|| format!("writing {}", a.out.display()))?;
     let f = VectorFile::parse(&bytes).map_err(|e| anyhow::anyhow!("{e}"))?;
     let total_frames: usize = frames.iter().map(Vec::len).sum();
     println!(
         "wrote {} vectors, {} bytes, to {}: {} networks x {} windows (mlp.f32, mlp.int16), \
-         gestures over {} frames twice (f32, int16); instructions per frame = gestures \
-         instructions / {}",
+         gestures over {} frames ({}); instructions per frame = gestures instructions / {}",
         f.len(),
         bytes.len(),
         a.out.display(),
         nets.len(),
         windows.len(),
         total_frames,
-        2 * total_frames
+        a.formats,
+        formats.len() * total_frames
     );
     Ok(())
 }

@@ -389,13 +389,14 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
 
 /// Vectors of a trained model over recorded sequences (not committed: they depend on the
 /// model and on MSRC-12 data): for every network `mlp.f32` and `mlp.int16` on `windows`
-/// windows, and the whole recogniser, f32 and int16, on the first `frames` frames of each
+/// windows, and the whole recogniser in each of `formats` (false f32, true int16) on each
 /// sequence. The model must use all features (the board configuration).
 pub fn generate_trained(
     nets: &[(Role, &recog::BoardNet, &recog::BoardNetQ)],
     settings: recog::RecogSettings,
     windows: &[[f32; recog::INPUT]],
     sequences: &[Vec<Option<[f32; recog::FEATURES]>>],
+    formats: &[bool],
 ) -> Result<Vec<u8>, VectorError> {
     let mut b = Builder {
         records: Vec::new(),
@@ -412,7 +413,7 @@ pub fn generate_trained(
         b.add(Group::MlpF32, |w| recog::encode_f32(w, fb, windows))?;
         b.add(Group::MlpInt16, |w| recog::encode_q15(w, fb, qb, windows))?;
     }
-    for fixed in [false, true] {
+    for &fixed in formats {
         let s = recog::RecogSettings { fixed, ..settings };
         let nb: Vec<(Role, &[u8])> = nets
             .iter()

@@ -472,6 +472,34 @@ mod tests {
     }
 
     #[test]
+    fn int16_vectors_stay_within_their_bound() {
+        let f = VectorFile::parse(FILE).unwrap();
+        let mut windows = 0;
+        for rec in f.records().filter(|r| r.group == Group::MlpInt16.id()) {
+            assert_eq!(rec.expected[0], 0, "int16 vector refused its blobs");
+            for w in rec.expected[1..].chunks(9) {
+                assert_eq!(w.len(), 9);
+                let q = f32::from_le_bytes([w[0], w[1], w[2], w[3]]);
+                let x = f32::from_le_bytes([w[4], w[5], w[6], w[7]]);
+                // NaN windows are the one case where the flag is 0
+                assert_eq!(w[8] == 1, !(q.is_nan() || x.is_nan()), "{q} vs {x}");
+                windows += 1;
+            }
+        }
+        assert!(windows > 50);
+        // the refused blobs of the f32 group report their error codes
+        let codes: std::vec::Vec<u8> = f
+            .records()
+            .filter(|r| r.group == Group::MlpF32.id())
+            .map(|r| r.expected[0])
+            .collect();
+        assert!(
+            codes.contains(&5) && codes.contains(&3) && codes.contains(&4),
+            "{codes:?}"
+        );
+    }
+
+    #[test]
     fn corrupted_files_are_refused_or_detected() {
         assert_eq!(
             VectorFile::parse(b"nope").unwrap_err(),
