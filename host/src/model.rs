@@ -10,8 +10,8 @@
 use crate::eval::{Counts, match_events, present_macro_f1};
 use crate::features::{FULL, GESTURES, Sequence, THESIS};
 use crate::train::{
-    Curve, FeatureSet, H1, H2, I_FULL, I_THESIS, TrainConfig, WINDOW, default_rules, fit_norm,
-    project, role_name, train_all, windows,
+    Curve, FeatureSet, H1, H2, I_FULL, I_THESIS, Samples, TrainConfig, WINDOW, default_rules,
+    fit_norm, project, role_name, train_all, windows,
 };
 use anyhow::{Context, Result, anyhow, bail};
 use gesticam_core::gate::GateConfig;
@@ -360,30 +360,9 @@ fn fit_generic<const F: usize, const I: usize>(
         );
     }
     let t0 = Instant::now();
-    let trained = train_all(&ts, &vs, cfg, progress);
+    let trained = train_all(&ts, &vs, cfg, progress, None);
     let secs = t0.elapsed().as_secs_f64();
-    let mut set = NetSet::<I> {
-        f32: Vec::new(),
-        q15: Vec::new(),
-    };
-    let mut entries = Vec::new();
-    let mut curves = Vec::new();
-    for (role, tn, curve) in trained {
-        let mut m = Mlp::<I, H1, H2>::ZERO;
-        tn.to_core(&mut m)?;
-        let mut q = MlpQ15::<I, H1, H2>::ZERO;
-        quantize(&m, &mut q).map_err(|e| anyhow!("quantising {}: {e}", role_name(&role)))?;
-        let name = role_name(&role);
-        entries.push(NetEntry {
-            role,
-            f32_file: format!("{name}.f32.gcnn"),
-            q15_file: format!("{name}.q15.gcnn"),
-            q15_bound: q.bound,
-        });
-        set.f32.push(m);
-        set.q15.push(q);
-        curves.push(curve);
-    }
+    let (set, entries, curves) = to_sets::<I>(trained)?;
     let subjects = |s: &[Sequence]| {
         let mut v: Vec<u32> = s.iter().map(|q| q.subject).collect();
         v.sort_unstable();
@@ -412,6 +391,53 @@ fn fit_generic<const F: usize, const I: usize>(
         validation_macro_f1: 0.0,
     };
     Ok((manifest, set, curves))
+}
+
+type Trained = Vec<(Role, crate::train::TrainNet, Curve)>;
+
+fn to_sets<const I: usize>(trained: Trained) -> Result<(NetSet<I>, Vec<NetEntry>, Vec<Curve>)> {
+    let mut set = NetSet::<I> {
+        f32: Vec::new(),
+        q15: Vec::new(),
+    };
+    let mut entries = Vec::new();
+    let mut curves = Vec::new();
+    for (role, tn, curve) in trained {
+        let mut m = Mlp::<I, H1, H2>::ZERO;
+        tn.to_core(&mut m)?;
+        let mut q = MlpQ15::<I, H1, H2>::ZERO;
+        quantize(&m, &mut q).map_err(|e| anyhow!("quantising {}: {e}", role_name(&role)))?;
+        let name = role_name(&role);
+        entries.push(NetEntry {
+            role,
+            f32_file: format!("{name}.f32.gcnn"),
+            q15_file: format!("{name}.q15.gcnn"),
+            q15_bound: q.bound,
+        });
+        set.f32.push(m);
+        set.q15.push(q);
+        curves.push(curve);
+    }
+    Ok((set, entries, curves))
+}
+
+/// Trains the networks again on `all` sequences with the manifest's standardisation for the
+/// epoch counts early stopping chose.
+fn refit_generic<const F: usize, const I: usize>(
+    all: &[Sequence],
+    m: &Manifest,
+    curves: &[Curve],
+    cfg: &TrainConfig,
+    progress: bool,
+) -> Result<(NetSet<I>, Vec<Curve>, f64)> {
+    let norm = m.norm::<F>()?;
+    let ts = windows::<F, I>(all, &norm, cfg.gate, cfg)?;
+    let epochs: Vec<usize> = curves.iter().map(|c| c.kept_epoch + 1).collect();
+    let t0 = Instant::now();
+    let trained = train_all(&ts, &Samples::default(), cfg, progress, Some(&epochs));
+    let secs = t0.elapsed().as_secs_f64();
+    let (set, _, curves) = to_sets::<I>(trained)?;
+    Ok((set, curves, secs))
 }
 
 /// Events of cached per-frame scores under a decider configuration.
@@ -451,6 +477,41 @@ pub fn fit(fit: &[Sequence], val: &[Sequence], cfg: &TrainConfig, progress: bool
         curves,
     };
     select_thresholds(&mut model, if val.is_empty() { fit } else { val }, cfg)?;
+    if cfg.refit && !val.is_empty() {
+        let all: Vec<Sequence> = fit.iter().chain(val).cloned().collect();
+        let m = &model.manifest;
+        let secs = match cfg.features {
+            FeatureSet::Thesis => {
+                let (n, c, t) =
+                    refit_generic::<THESIS, I_THESIS>(&all, m, &model.curves, cfg, progress)?;
+                model.nets = Nets::Thesis(n);
+                model.curves = c;
+                t
+            }
+            FeatureSet::Full => {
+                let (n, c, t) =
+                    refit_generic::<FULL, I_FULL>(&all, m, &model.curves, cfg, progress)?;
+                model.nets = Nets::Full(n);
+                model.curves = c;
+                t
+            }
+        };
+        let m = &mut model.manifest;
+        m.train_seconds += secs;
+        m.train_subjects
+            .extend(m.validation_subjects.iter().copied());
+        m.train_subjects.sort_unstable();
+        if let Nets::Full(n) = &model.nets {
+            for (e, q) in m.nets.iter_mut().zip(&n.q15) {
+                e.q15_bound = q.bound;
+            }
+        }
+        if let Nets::Thesis(n) = &model.nets {
+            for (e, q) in m.nets.iter_mut().zip(&n.q15) {
+                e.q15_bound = q.bound;
+            }
+        }
+    }
     Ok(model)
 }
 
@@ -490,7 +551,7 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
                 cur = (f, d);
             }
         }
-        for g in 0..GESTURES {
+        for g in (0..GESTURES).filter(|_| cfg.per_gesture_thresholds) {
             let mut d = cur.1;
             for &t in grid {
                 d.threshold[g] = t;

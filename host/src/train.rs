@@ -132,6 +132,12 @@ pub struct TrainConfig {
     /// thesis preset sets it: online backpropagation on the squared error has no class weights,
     /// and without balancing it converges to "never" within one epoch).
     pub oversample_positives: bool,
+    /// After early stopping and threshold selection, train every network again on the
+    /// training and validation subjects together for the epoch count early stopping chose
+    /// (Adam only; the thresholds are kept) (false).
+    pub refit: bool,
+    /// Refine the common event threshold per gesture on the validation subjects (true).
+    pub per_gesture_thresholds: bool,
 }
 
 impl Default for TrainConfig {
@@ -172,6 +178,8 @@ impl TrainConfig {
             seed: 5,
             input_noise: 0.0,
             oversample_positives: false,
+            refit: false,
+            per_gesture_thresholds: true,
         }
     }
 
@@ -666,6 +674,7 @@ pub fn train_one(
     cfg: &TrainConfig,
     index: u64,
     name: &str,
+    fixed_epochs: Option<usize>,
 ) -> (TrainNet, Curve) {
     let mut rng = Pcg32::seed_from_u64(cfg.seed.wrapping_mul(1_000_003).wrapping_add(index));
     let mut net = TrainNet::new(train.dim, &mut rng);
@@ -741,6 +750,7 @@ pub fn train_one(
             let mut v2 = vec![0f32; net.p.len()];
             let mut step = 0i32;
             let mut best = (f32::INFINITY, net.p.clone(), 0usize);
+            let max_epochs = fixed_epochs.unwrap_or(max_epochs);
             for epoch in 0..max_epochs {
                 shuffle(&mut idx, &mut rng);
                 let mut tot = 0f64;
@@ -787,7 +797,8 @@ pub fn train_one(
                     mean_loss(&net, val, &vidx, role, true, w_pos)
                 };
                 curve.validation.push(vl);
-                if vl < best.0 {
+                // with a fixed epoch count the last epoch is kept
+                if fixed_epochs.is_some() || vl < best.0 {
                     best = (vl, net.p.clone(), epoch);
                 } else if epoch >= best.2 + patience {
                     break;
@@ -825,12 +836,14 @@ pub fn role_name(r: &Role) -> String {
     }
 }
 
-/// Trains every network; `progress` shows a bar when true.
+/// Trains every network; `progress` shows a bar when true; `epochs` fixes each network's
+/// epoch count (refitting) instead of early stopping.
 pub fn train_all(
     train: &Samples,
     val: &Samples,
     cfg: &TrainConfig,
     progress: bool,
+    epochs: Option<&[usize]>,
 ) -> Vec<(Role, TrainNet, Curve)> {
     let rs = roles(cfg);
     let bar = if progress {
@@ -848,7 +861,8 @@ pub fn train_all(
     for (k, r) in rs.iter().enumerate() {
         let name = role_name(r);
         bar.set_message(name.clone());
-        let (net, curve) = train_one(train, val, *r, cfg, k as u64, &name);
+        let fixed = epochs.and_then(|e| e.get(k).copied());
+        let (net, curve) = train_one(train, val, *r, cfg, k as u64, &name, fixed);
         out.push((*r, net, curve));
         bar.inc(1);
     }
@@ -943,8 +957,8 @@ mod tests {
             },
             ..TrainConfig::better()
         };
-        let (n1, c1) = train_one(&s, &s, role, &cfg, 0, "x");
-        let (n2, _) = train_one(&s, &s, role, &cfg, 0, "x");
+        let (n1, c1) = train_one(&s, &s, role, &cfg, 0, "x", None);
+        let (n2, _) = train_one(&s, &s, role, &cfg, 0, "x", None);
         assert_eq!(n1.p, n2.p);
         assert!(c1.validation.last().unwrap() < &c1.validation[0]);
         let mut sc = TrainNet::scratch();
@@ -953,7 +967,7 @@ mod tests {
             .count();
         assert!(acc > 500, "accuracy {acc}/600");
         let thesis = TrainConfig::thesis();
-        let (_, c) = train_one(&s, &s, role, &thesis, 0, "x");
+        let (_, c) = train_one(&s, &s, role, &thesis, 0, "x", None);
         assert!(!c.train.is_empty());
     }
 
