@@ -13,6 +13,7 @@
 //! | 18 | hip-centre height above the lower ankle, shoulder widths (crouch) |
 //! | 19..25 | left, right ankle relative to the hip centre, yaw-normalised frame, shoulder widths (kick) |
 //! | 25..31 | left, right hand velocity (features 9..15 minus the previous frame's; 0 after a gap), per frame |
+//! | 31..37 | left, right elbow relative to the shoulder centre in the torso frame, shoulder widths |
 //!
 //! Guarantees: a frame without a skeleton, with a degenerate torso, a zero shoulder width or an
 //! arm whose angles are undefined is `None` (a gap, never zeros); every `Some` feature vector is
@@ -28,7 +29,7 @@ use std::path::{Path, PathBuf};
 /// The thesis's pose parameters: 4 angles per arm and the body yaw.
 pub const THESIS: usize = 9;
 /// All features.
-pub const FULL: usize = 31;
+pub const FULL: usize = 37;
 /// Feature names, for recordings and reports.
 pub const NAMES: [&str; FULL] = [
     "l_theta1",
@@ -62,6 +63,12 @@ pub const NAMES: [&str; FULL] = [
     "r_hand_vfwd",
     "r_hand_vleft",
     "r_hand_vup",
+    "l_elbow_fwd",
+    "l_elbow_left",
+    "l_elbow_up",
+    "r_elbow_fwd",
+    "r_elbow_left",
+    "r_elbow_up",
 ];
 /// Number of MSRC-12 gestures.
 pub const GESTURES: usize = 12;
@@ -87,9 +94,10 @@ fn p(s: &[[f32; 3]; JOINTS], j: usize) -> Vec3 {
     Vec3::from_array(s[j])
 }
 
-/// The features of one skeleton without velocities (indices `0..25`), or `None`.
-fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<[f32; 25]> {
-    let mut f = [0f32; 25];
+/// The features of one skeleton without velocities (indices `0..25`, then the elbows of
+/// `31..37` at `25..31`), or `None`.
+fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<[f32; 31]> {
+    let mut f = [0f32; 31];
     let (fwd, lat, up) = torso_axes(s)?;
     for (k, side) in [Side::Left, Side::Right].into_iter().enumerate() {
         let arm = arm_in_torso(s, side)?;
@@ -108,6 +116,12 @@ fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<[f32; 25]> {
         f[9 + 3 * k] = d.dot(fwd);
         f[10 + 3 * k] = d.dot(lat);
         f[11 + 3 * k] = d.dot(up);
+    }
+    for (k, e) in [joint::ELBOW_L, joint::ELBOW_R].into_iter().enumerate() {
+        let d = p(s, e).sub(sc).scale(1.0 / sw);
+        f[25 + 3 * k] = d.dot(fwd);
+        f[26 + 3 * k] = d.dot(lat);
+        f[27 + 3 * k] = d.dot(up);
     }
     // yaw-normalised camera frame: vertical = camera y, left = horizontal shoulder line
     let vert = Vec3::new(0.0, 1.0, 0.0);
@@ -131,12 +145,13 @@ fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<[f32; 25]> {
 /// Features of every frame of a skeleton sequence (`None` = gap).
 pub fn sequence_features(frames: &[Frame]) -> Vec<Option<[f32; FULL]>> {
     let mut out = Vec::with_capacity(frames.len());
-    let mut prev: Option<[f32; 25]> = None;
+    let mut prev: Option<[f32; 31]> = None;
     for fr in frames {
         let cur = fr.skeleton.as_ref().and_then(static_features);
         out.push(cur.map(|c| {
             let mut f = [0f32; FULL];
-            f[..25].copy_from_slice(&c);
+            f[..25].copy_from_slice(&c[..25]);
+            f[31..37].copy_from_slice(&c[25..31]);
             if let Some(pv) = prev {
                 for k in 0..6 {
                     f[25 + k] = c[9 + k] - pv[9 + k];

@@ -102,8 +102,8 @@ pub struct ExportArgs {
     /// Subjects to export.
     #[arg(long, default_value = "1")]
     pub subjects: String,
-    /// Features per frame: 9 (thesis) or 31 (all).
-    #[arg(long, default_value_t = 31)]
+    /// Features per frame: 9 (thesis) or 37 (all).
+    #[arg(long, default_value_t = 37)]
     pub features: usize,
     /// Output folder of `.gcrec` files.
     #[arg(long)]

@@ -35,7 +35,7 @@ pub const I_FULL: usize = FULL * WINDOW;
 pub enum FeatureSet {
     /// The thesis's nine pose parameters.
     Thesis,
-    /// All 31 features (see `features`).
+    /// All 37 features (see `features`).
     Full,
 }
 

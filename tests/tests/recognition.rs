@@ -110,7 +110,7 @@ fn model_round_trip_and_refusals() {
     std::fs::copy(dir2.join("g01_body.f32.gcnn"), &f).unwrap();
     let e = Model::load(&dir).err().unwrap().to_string();
     assert!(
-        e.contains("layer 0") && e.contains("45x25") && e.contains("155x25"),
+        e.contains("layer 0") && e.contains("45x25") && e.contains("185x25"),
         "{e}"
     );
     // a truncated int16 blob
