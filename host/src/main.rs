@@ -38,6 +38,14 @@ enum Command {
         #[command(subcommand)]
         action: VectorsAction,
     },
+    /// Trains the gesture networks (thesis or better configuration) and writes a model folder.
+    Train(gesticam_host::recognize_cmd::TrainArgs),
+    /// Evaluates a model frame by frame with the event-matching protocol.
+    Eval(gesticam_host::recognize_cmd::EvalArgs),
+    /// Leave-subjects-out cross-validation of configurations and ablations.
+    Cv(gesticam_host::recognize_cmd::CvArgs),
+    /// Writes MSRC-12 sequences as gesticam recordings (.gcrec).
+    ExportRecording(gesticam_host::recognize_cmd::ExportArgs),
     /// Stereo (or mono) calibration from chessboard images, correspondences or OpenCV YAML.
     Calibrate(Box<gesticam_host::calibrate_cmd::CalibrateArgs>),
 }
@@ -142,6 +150,8 @@ enum SkinAction {
 
 #[derive(Subcommand)]
 enum BenchAction {
+    /// Gesture-network inference time per frame on MSRC-12 sequences.
+    Gestures(gesticam_host::recognize_cmd::BenchArgs),
     /// Connected-component labelling + moments beside OpenCV's connectedComponentsWithStats.
     Blobs {
         /// Folder of binary masks (PNG; 255 = set), e.g. CDnet ground truth.
@@ -191,6 +201,9 @@ enum VectorsAction {
         #[arg(long, default_value = "tests/vectors/core.gcv")]
         out: PathBuf,
     },
+    /// Writes vectors of a trained model over recorded MSRC-12 feature sequences (for the
+    /// emulated board: `GESTICAM_VECTORS=<out> cargo run -p gesticam-firmware-sim ...`).
+    GenerateTrained(gesticam_host::recognize_cmd::TrainedVectorsArgs),
     /// Recomputes every vector with this host build and compares bit for bit.
     Check {
         /// The vector file.
@@ -203,6 +216,7 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Bench { action } => match action {
+            BenchAction::Gestures(a) => gesticam_host::recognize_cmd::bench(&a)?,
             BenchAction::Blobs {
                 masks,
                 frames,
@@ -370,6 +384,10 @@ fn main() -> Result<()> {
                 }
             }
         },
+        Command::Train(a) => gesticam_host::recognize_cmd::train(&a)?,
+        Command::Eval(a) => gesticam_host::recognize_cmd::eval(&a)?,
+        Command::Cv(a) => gesticam_host::recognize_cmd::cv(&a)?,
+        Command::ExportRecording(a) => gesticam_host::recognize_cmd::export(&a)?,
         Command::Vectors { action } => match action {
             VectorsAction::Generate { out } => {
                 let bytes = gesticam_host::vectors::generate()
@@ -384,6 +402,7 @@ fn main() -> Result<()> {
                     out.display()
                 );
             }
+            VectorsAction::GenerateTrained(a) => gesticam_host::recognize_cmd::trained_vectors(&a)?,
             VectorsAction::Check { file } => {
                 let bytes =
                     std::fs::read(&file).with_context(|| format!("reading {}", file.display()))?;

@@ -26,6 +26,7 @@ pub mod camera;
 pub mod frontend;
 pub mod kinematics;
 pub mod particles;
+pub mod recog;
 
 /// Magic bytes of a vector file.
 pub const MAGIC: [u8; 4] = *b"GCVT";
@@ -95,11 +96,17 @@ pub enum Group {
     Blobs = 13,
     /// The whole front end: background, skin, blobs, hypotheses.
     Frontend = 14,
+    /// f32 gesture-network inference from a postcard blob.
+    MlpF32 = 20,
+    /// int16 gesture-network inference beside f32, with the stated error bound checked.
+    MlpInt16 = 21,
+    /// The whole gesture recogniser (gate, window, networks, decisions) over a pose sequence.
+    Gestures = 22,
 }
 
 impl Group {
     /// Every group, in file order.
-    pub const ALL: [Group; 10] = [
+    pub const ALL: [Group; 13] = [
         Group::CameraProject,
         Group::CameraUnproject,
         Group::KinematicsForward,
@@ -110,6 +117,9 @@ impl Group {
         Group::Skin,
         Group::Blobs,
         Group::Frontend,
+        Group::MlpF32,
+        Group::MlpInt16,
+        Group::Gestures,
     ];
     /// The group's id in the file.
     pub const fn id(self) -> u16 {
@@ -132,6 +142,9 @@ impl Group {
             Group::Skin => "skin",
             Group::Blobs => "blobs",
             Group::Frontend => "frontend",
+            Group::MlpF32 => "mlp.f32",
+            Group::MlpInt16 => "mlp.int16",
+            Group::Gestures => "gestures",
         }
     }
     /// What one unit of work of the group is (for per-unit instruction counts).
@@ -141,6 +154,8 @@ impl Group {
             Group::KinematicsForward => "pose",
             Group::KinematicsInverse => "target",
             Group::Particles => "filter step",
+            Group::MlpF32 | Group::MlpInt16 => "window",
+            Group::Gestures => "sequence",
             _ => "frame",
         }
     }
@@ -196,6 +211,9 @@ pub fn compute(
         Group::Skin => frontend::compute_skin(&mut r, &mut w, work)?,
         Group::Blobs => frontend::compute_blobs(&mut r, &mut w, work)?,
         Group::Frontend => frontend::compute_frontend(&mut r, &mut w, work)?,
+        Group::MlpF32 => recog::compute_f32(&mut r, &mut w)?,
+        Group::MlpInt16 => recog::compute_q15(&mut r, &mut w)?,
+        Group::Gestures => recog::compute_gestures(&mut r, &mut w)?,
     };
     if !r.is_empty() {
         return Err(VectorError::BadInput);
@@ -544,6 +562,34 @@ mod tests {
         );
         assert_eq!(n, same);
         assert_eq!(groups, Group::ALL.len(), "every group has vectors");
+    }
+
+    #[test]
+    fn int16_vectors_stay_within_their_bound() {
+        let f = VectorFile::parse(FILE).unwrap();
+        let mut windows = 0;
+        for rec in f.records().filter(|r| r.group == Group::MlpInt16.id()) {
+            assert_eq!(rec.expected[0], 0, "int16 vector refused its blobs");
+            for w in rec.expected[1..].chunks(9) {
+                assert_eq!(w.len(), 9);
+                let q = f32::from_le_bytes([w[0], w[1], w[2], w[3]]);
+                let x = f32::from_le_bytes([w[4], w[5], w[6], w[7]]);
+                // NaN windows are the one case where the flag is 0
+                assert_eq!(w[8] == 1, !(q.is_nan() || x.is_nan()), "{q} vs {x}");
+                windows += 1;
+            }
+        }
+        assert!(windows > 50);
+        // the refused blobs of the f32 group report their error codes
+        let codes: std::vec::Vec<u8> = f
+            .records()
+            .filter(|r| r.group == Group::MlpF32.id())
+            .map(|r| r.expected[0])
+            .collect();
+        assert!(
+            codes.contains(&5) && codes.contains(&3) && codes.contains(&4),
+            "{codes:?}"
+        );
     }
 
     #[test]
