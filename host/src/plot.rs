@@ -1,4 +1,8 @@
-//! The loss-curve picture of a training run (plotters, bitmap backend, no fonts needed).
+//! The loss-curve picture of a training run (plotters, bitmap backend).
+//!
+//! Titles, axis ticks and the legend are drawn with DejaVu Sans when the font is installed
+//! (Debian `fonts-dejavu-core`, which `scripts/setup` installs); without it the curves are drawn
+//! unlabelled and `loss.csv` names them.
 //!
 //! One panel per network kind: left, every network's training loss per epoch; right, the
 //! validation loss (Adam runs). Each curve is scaled by its own first value so that networks
@@ -10,6 +14,23 @@ use anyhow::{Context, Result, anyhow};
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// Registers DejaVu Sans as plotters' "sans-serif" once; false when no font file is found.
+fn font_ready() -> bool {
+    static READY: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *READY.get_or_init(|| {
+        const CANDIDATES: [&str; 2] = [
+            "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+            "/usr/share/fonts/TTF/DejaVuSans.ttf",
+        ];
+        CANDIDATES.iter().any(|p| {
+            std::fs::read(p).is_ok_and(|bytes| {
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
+            })
+        })
+    })
+}
 
 /// Draws the curves into a PNG at `path` and writes `loss.csv` next to it.
 pub fn loss_curves(curves: &[Curve], path: &Path) -> Result<()> {
@@ -23,11 +44,38 @@ pub fn loss_curves(curves: &[Curve], path: &Path) -> Result<()> {
     let csv_path = path.with_file_name("loss.csv");
     std::fs::write(&csv_path, csv).with_context(|| format!("writing {}", csv_path.display()))?;
 
-    let (w, h) = (1000u32, 420u32);
+    let text = font_ready();
+    let legend_rows = if text {
+        curves.len().div_ceil(7) as u32
+    } else {
+        0
+    };
+    let (w, h) = (1000u32, 420u32 + 18 * legend_rows);
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     let err = |e: &dyn std::fmt::Display| anyhow!("{}: drawing failed: {e}", path.display());
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let panels = root.split_evenly((1, 2));
+    let (plots, legend) = root.split_vertically(420);
+    if text {
+        for (ci, c) in curves.iter().enumerate() {
+            let (col, row) = ((ci % 7) as i32, (ci / 7) as i32);
+            let (x, y) = (20 + col * 140, 4 + row * 18);
+            let color = Palette99::pick(ci).to_rgba();
+            legend
+                .draw(&Rectangle::new(
+                    [(x, y + 5), (x + 16, y + 9)],
+                    color.filled(),
+                ))
+                .map_err(|e| err(&e))?;
+            legend
+                .draw(&Text::new(
+                    c.name.clone(),
+                    (x + 20, y),
+                    ("sans-serif", 13).into_font(),
+                ))
+                .map_err(|e| err(&e))?;
+        }
+    }
+    let panels = plots.split_evenly((1, 2));
     let max_epochs = curves
         .iter()
         .map(|c| c.train.len())
@@ -36,10 +84,40 @@ pub fn loss_curves(curves: &[Curve], path: &Path) -> Result<()> {
         .max(2);
     for (pi, panel) in panels.iter().enumerate() {
         let (pw, ph) = panel.dim_in_pixel();
-        let (x0, y0, x1, y1) = (30i32, 20i32, pw as i32 - 15, ph as i32 - 25);
+        let (x0, y0, x1, y1) = (40i32, 24i32, pw as i32 - 15, ph as i32 - 30);
         panel
             .draw(&Rectangle::new([(x0, y0), (x1, y1)], BLACK.stroke_width(1)))
             .map_err(|e| err(&e))?;
+        if text {
+            let font = ("sans-serif", 14).into_font();
+            let title = if pi == 0 {
+                "training loss per epoch (÷ epoch 0; dot: kept)"
+            } else {
+                "validation loss per epoch (÷ epoch 0)"
+            };
+            panel
+                .draw(&Text::new(title, (x0, 4), font.clone()))
+                .map_err(|e| err(&e))?;
+            let small = ("sans-serif", 12).into_font();
+            for k in 0..=5 {
+                let y = y1 - ((y1 - y0) as f32 * k as f32 / 5.0) as i32;
+                let label = format!("{:.2}", 1.25 * k as f32 / 5.0);
+                panel
+                    .draw(&Text::new(label, (4, y - 6), small.clone()))
+                    .map_err(|e| err(&e))?;
+            }
+            let last = max_epochs - 1;
+            panel
+                .draw(&Text::new("epoch 0", (x0, y1 + 6), small.clone()))
+                .map_err(|e| err(&e))?;
+            panel
+                .draw(&Text::new(
+                    format!("epoch {last}"),
+                    (x1 - 55, y1 + 6),
+                    small,
+                ))
+                .map_err(|e| err(&e))?;
+        }
         // grid lines at 0.25 steps of the scaled loss (0 .. 1.25)
         for k in 1..5 {
             let y = y1 - ((y1 - y0) as f32 * k as f32 / 5.0) as i32;
