@@ -245,7 +245,9 @@ pub struct BackgroundModel<'a, const K: usize, const C: usize> {
     history: u32,
     fx: Fixed,
     detect_shadows: bool,
-    prob_lut: [u8; 256],
+    /// The χ² CDF table, built on the first update that asks for a probability image (256
+    /// libm calls), so a model re-attached with `resume` every frame pays nothing for it.
+    prob_lut: Option<[u8; 256]>,
 }
 
 impl<'a, const K: usize, const C: usize> BackgroundModel<'a, K, C> {
@@ -308,7 +310,7 @@ impl<'a, const K: usize, const C: usize> BackgroundModel<'a, K, C> {
             history: params.history,
             fx,
             detect_shadows: params.detect_shadows,
-            prob_lut: chi2_cdf_lut(C),
+            prob_lut: None,
         })
     }
 
@@ -376,7 +378,12 @@ impl<'a, const K: usize, const C: usize> BackgroundModel<'a, K, C> {
         }
         let alpha = self.alpha_q16();
         self.frames = self.frames.saturating_add(1);
-        let k = Kernel::new(self.fx, alpha, self.detect_shadows, &self.prob_lut);
+        const NO_LUT: [u8; 256] = [0; 256];
+        let lut = match (&prob, &mut self.prob_lut) {
+            (Some(_), slot) => &*slot.get_or_insert_with(|| chi2_cdf_lut(C)),
+            (None, _) => &NO_LUT,
+        };
+        let k = Kernel::new(self.fx, alpha, self.detect_shadows, lut);
         // C is 1 or 3 (checked at compile time): mode arrays of 3 or 5 u16.
         Ok(match C {
             1 => k.frame::<K, 1, 3>(self.modes, self.width, frame, mask, prob),
