@@ -205,7 +205,9 @@ impl BackgroundParams {
         Ok(Fixed {
             tb_q4: q(p.var_threshold, 16.0),
             tg_q4: q(p.var_threshold_gen, 16.0),
-            tb_weight_q16: q(p.background_ratio, 65535.0),
+            // at least one LSB, so that the heaviest mode always takes part in the background
+            // test (a ratio below 1/65535 would otherwise make every pixel foreground)
+            tb_weight_q16: q(p.background_ratio, 65535.0).max(1),
             var_init_q8: q(p.var_init, 256.0).min(65535) as u16,
             var_min_q8: q(p.var_min, 256.0).max(1),
             var_max_q8: q(p.var_max, 256.0).min(65535),
@@ -541,8 +543,6 @@ impl Kernel<'_> {
         modes: &mut [[u16; M]; K],
         x: &[u32; C],
     ) -> (u8, u8) {
-        let alpha = self.alpha_q16;
-        let prune = self.prune_q16;
         // Fast path, bit-identical to the general one below: a pixel with one mode of weight
         // 65535 that owns it (most pixels of a static scene). Its weight after the update is
         // the frame's constant `single_weight`, its ρ the frame's `single_rho`.
@@ -586,6 +586,19 @@ impl Kernel<'_> {
                 return (MASK_FOREGROUND, prob);
             }
         }
+        self.general::<K, C, M, PROB>(modes, x)
+    }
+
+    /// The general update of one pixel (any number of modes, any owner or none).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // k indexes modes and is compared with the owner
+    fn general<const K: usize, const C: usize, const M: usize, const PROB: bool>(
+        &self,
+        modes: &mut [[u16; M]; K],
+        x: &[u32; C],
+    ) -> (u8, u8) {
+        let alpha = self.alpha_q16;
+        let prune = self.prune_q16;
         let decay = |w: u32| w - ((w * alpha + 32768) >> 16);
         // pass 1: the owner (first mode within T_g), the background test over the modes before
         // it (cumulative updated weight below 1 − c_f), and the number of modes in use
@@ -951,5 +964,67 @@ mod tests {
         let mut m = MaskMut::new(&mut mask, w, h, 4).unwrap();
         let s = bg.update(&f, &mut m, None).unwrap();
         assert_eq!((s.shadow, s.foreground), (8, 0), "{mask:?}");
+    }
+
+    /// The fast path gives exactly what the general update gives, on plausible and on garbage
+    /// states.
+    fn fast_paths_equal_general<const K: usize, const C: usize, const M: usize>(seed: u64) {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(seed);
+        let lut = chi2_cdf_lut(C);
+        let mut fast = 0usize;
+        for trial in 0..20000u32 {
+            let p = BackgroundParams {
+                detect_shadows: trial % 2 == 0,
+                background_ratio: if trial % 97 == 0 { 1e-7 } else { 0.9 },
+                ..Default::default()
+            };
+            let fx = p.fixed().unwrap();
+            let alpha = [131u32, 655, 4096, 16384, 40000, 65536][(trial % 6) as usize];
+            let k = Kernel::new(fx, alpha, p.detect_shadows, &lut);
+            let mut modes = [[0u16; M]; K];
+            let n = 1 + rng.next_u32() as usize % K;
+            for (j, m) in modes.iter_mut().enumerate().take(n) {
+                for (f, v) in m.iter_mut().enumerate() {
+                    *v = rng.next_u32() as u16;
+                    if f == 0 && rng.next_u32() % 3 != 0 {
+                        // plausible: a heavy first mode, light others
+                        *v = if j == 0 {
+                            65535 - (rng.next_u32() % 2000) as u16
+                        } else {
+                            1 + (rng.next_u32() % 3000) as u16
+                        };
+                    }
+                }
+            }
+            if n == 1 && rng.next_u32() % 2 == 0 {
+                modes[0][0] = 65535;
+            }
+            let mut x = [0u32; C];
+            for (c, v) in x.iter_mut().enumerate() {
+                let near = modes[0][2 + c] as i32 + (rng.next_u32() % 3000) as i32 - 1500;
+                *v = if rng.next_u32() % 4 == 0 {
+                    rng.next_u32() % 256
+                } else {
+                    (near.clamp(0, 65280) >> 8) as u32
+                } << 8;
+            }
+            let (mut a, mut b) = (modes, modes);
+            let ra = k.pixel::<K, C, M, true>(&mut a, &x);
+            let rb = k.general::<K, C, M, true>(&mut b, &x);
+            assert_eq!((ra, a), (rb, b), "trial {trial}: {modes:?} x {x:?}");
+            if modes[0][0] == 65535 && modes.get(1).is_none_or(|m| m[0] == 0) {
+                fast += 1;
+            }
+        }
+        assert!(fast > 1000, "fast-path cases {fast}");
+    }
+
+    #[test]
+    fn fast_path_is_the_general_update() {
+        fast_paths_equal_general::<2, 1, 3>(11);
+        fast_paths_equal_general::<5, 3, 5>(12);
+        fast_paths_equal_general::<3, 3, 5>(13);
+        fast_paths_equal_general::<1, 1, 3>(14);
     }
 }
