@@ -19,8 +19,11 @@
 //!   outputs are cleared to 0 and no event is emitted on that frame.
 //! - A network output that is NaN never wins (it counts as 0).
 //! - After an event for gesture `g`, `g` fires again only after its score fell below its
-//!   threshold (re-arming) and at least `refractory_frames` frames passed since any event.
-//!   An event is emitted `delay_frames` after its decision (at most one waits at a time).
+//!   threshold (re-arming), at least `refractory_frames` frames passed since any event and at
+//!   least `gesture_refractory_frames[g]` since the last event of `g`. An event is emitted
+//!   `delay_frames` after its decision (at most one waits at a time).
+//! - Optional causal smoothing: the decider works on an exponential moving average of each
+//!   score over the frames since the last gap (`smoothing` = 0 is off); it never looks ahead.
 //! - Two-hand rules: a gesture whose rule is [`HandRule::Both`] scores the *minimum* of its left-
 //!   and right-hand networks (both hands must agree, e.g. attention = both hands waving hello);
 //!   [`HandRule::Either`] takes the maximum. Whole-body networks ([`Hand::Body`]) score directly.
@@ -167,6 +170,14 @@ pub struct DeciderConfig<const G: usize> {
     /// recognises a stroke before its action point fires early; delaying moves the event
     /// towards the action point while staying causal (the event of frame `t` is emitted at `t`).
     pub delay_frames: u32,
+    /// Per gesture: frames after an event of this gesture before it may fire again (on top of
+    /// `refractory_frames`; 0 = no extra wait). A gesture whose score wavers during one stroke
+    /// needs a long one, a gesture repeated quickly a short one.
+    pub gesture_refractory_frames: [u32; G],
+    /// Causal exponential smoothing of the gesture and phase scores, `s ← a·s + (1 − a)·x` per
+    /// frame, restarted after every gap. `a = 0` is off; values are clamped to `[0, 0.99]`
+    /// and NaN counts as 0.
+    pub smoothing: f32,
 }
 
 /// One recognised gesture.
@@ -187,8 +198,11 @@ pub struct Decider<const G: usize> {
     cfg: DeciderConfig<G>,
     armed: [bool; G],
     since: u32,
+    since_gesture: [u32; G],
     frame: u32,
     pending: Option<(u32, u8, f32)>,
+    /// Smoothed gesture scores, then preparation and retraction; `None` after a gap.
+    smoothed: Option<([f32; G], f32, f32)>,
 }
 
 fn finite_or_zero(x: f32) -> f32 {
@@ -202,8 +216,10 @@ impl<const G: usize> Decider<G> {
             cfg,
             armed: [true; G],
             since: u32::MAX,
+            since_gesture: [u32::MAX; G],
             frame: 0,
             pending: None,
+            smoothed: None,
         }
     }
     /// The configuration.
@@ -244,7 +260,33 @@ impl<const G: usize> Decider<G> {
         let frame = self.frame;
         self.frame = self.frame.saturating_add(1);
         self.since = self.since.saturating_add(1);
-        let (scores, prep, retr) = scores?;
+        for s in self.since_gesture.iter_mut() {
+            *s = s.saturating_add(1);
+        }
+        let Some((raw, prep, retr)) = scores else {
+            self.smoothed = None;
+            return None;
+        };
+        let a = if self.cfg.smoothing.is_finite() {
+            self.cfg.smoothing.clamp(0.0, 0.99)
+        } else {
+            0.0
+        };
+        let mix = |old: f32, new: f32| a * old + (1.0 - a) * finite_or_zero(new);
+        let next = match self.smoothed {
+            Some((s, p, r)) => (
+                core::array::from_fn(|g| mix(s[g], raw[g])),
+                mix(p, prep),
+                mix(r, retr),
+            ),
+            None => (
+                core::array::from_fn(|g| finite_or_zero(raw[g])),
+                finite_or_zero(prep),
+                finite_or_zero(retr),
+            ),
+        };
+        self.smoothed = Some(next);
+        let (scores, prep, retr) = (&next.0, next.1, next.2);
         let mut best: Option<(usize, f32)> = None;
         for (g, &s) in scores.iter().enumerate() {
             let s = finite_or_zero(s);
@@ -263,9 +305,19 @@ impl<const G: usize> Decider<G> {
         }
         let thr = self.cfg.threshold.get(g).copied().unwrap_or(1.0);
         let armed = self.armed.get(g).copied().unwrap_or(false);
-        if s >= thr && armed && self.since >= self.cfg.refractory_frames {
+        let own_wait = self
+            .cfg
+            .gesture_refractory_frames
+            .get(g)
+            .copied()
+            .unwrap_or(0);
+        let own_since = self.since_gesture.get(g).copied().unwrap_or(u32::MAX);
+        if s >= thr && armed && self.since >= self.cfg.refractory_frames && own_since >= own_wait {
             if let Some(a) = self.armed.get_mut(g) {
                 *a = false;
+            }
+            if let Some(t) = self.since_gesture.get_mut(g) {
+                *t = 0;
             }
             self.since = 0;
             return Some(Event {
@@ -537,6 +589,8 @@ mod tests {
             use_phase,
             rule: [HandRule::Either, HandRule::Both],
             delay_frames: 0,
+            gesture_refractory_frames: [0; 2],
+            smoothing: 0.0,
         }
     }
 
@@ -589,6 +643,69 @@ mod tests {
         let mut d = Decider::new(decider(false));
         assert!(d.step(Some((&[f32::NAN, 0.1], 0.0, 0.0))).is_none());
         assert!(d.step(None).is_none());
+    }
+
+    #[test]
+    fn gesture_refractory_blocks_only_its_gesture() {
+        let mut d = Decider::new(DeciderConfig {
+            refractory_frames: 0,
+            gesture_refractory_frames: [5, 0],
+            rule: [HandRule::Either; 2],
+            ..decider(false)
+        });
+        // gesture 0 fires at 0, re-arms at 1, is blocked at 2..4, fires at 5; gesture 1 is free
+        let seq = [
+            [0.9, 0.0],
+            [0.1, 0.0],
+            [0.9, 0.0],
+            [0.1, 0.8],
+            [0.1, 0.0],
+            [0.9, 0.0],
+        ];
+        let ev: std::vec::Vec<_> = seq
+            .iter()
+            .filter_map(|x| d.step(Some((x, 0.0, 0.0))))
+            .map(|e| (e.frame, e.gesture))
+            .collect();
+        assert_eq!(ev, [(0, 0), (3, 1), (5, 0)]);
+    }
+
+    #[test]
+    fn smoothing_is_causal_restarts_after_gaps_and_ignores_bad_factors() {
+        let cfg = DeciderConfig {
+            smoothing: 0.5,
+            ..decider(false)
+        };
+        // 0.4, then 0.9: smoothed 0.4, 0.65 → fires on the second frame, not the first
+        let mut d = Decider::new(cfg);
+        assert!(d.step(Some((&[0.4, 0.0], 0.0, 0.0))).is_none());
+        let e = d
+            .step(Some((&[0.9, 0.0], 0.0, 0.0)))
+            .map(|e| (e.frame, e.score));
+        assert_eq!(e, Some((1, 0.65)));
+        // a gap restarts the average: a single 0.9 right after it fires at once
+        let mut d = Decider::new(cfg);
+        assert!(d.step(Some((&[0.0, 0.0], 0.0, 0.0))).is_none());
+        assert!(d.step(None).is_none());
+        assert!(d.step(Some((&[0.9, 0.0], 0.0, 0.0))).is_some());
+        // NaN scores count as 0 inside the average; NaN or out-of-range factors do not panic
+        for a in [f32::NAN, -3.0, 7.0, f32::INFINITY] {
+            let mut d = Decider::new(DeciderConfig {
+                smoothing: a,
+                ..decider(false)
+            });
+            for x in [[f32::NAN, 0.2], [0.9, 0.1], [0.9, f32::NAN]] {
+                let _ = d.step(Some((&x, f32::NAN, 0.0)));
+            }
+        }
+        let mut d = Decider::new(DeciderConfig {
+            smoothing: f32::NAN,
+            ..decider(false)
+        });
+        assert!(
+            d.step(Some((&[0.9, 0.0], 0.0, 0.0))).is_some(),
+            "NaN factor = off"
+        );
     }
 
     #[test]

@@ -10,8 +10,8 @@
 use crate::eval::{Counts, match_events, present_macro_f1};
 use crate::features::{FULL, GESTURES, Sequence, THESIS};
 use crate::train::{
-    Curve, FeatureSet, H1, H2, I_FULL, I_THESIS, Samples, TrainConfig, WINDOW, default_rules,
-    fit_norm, project, role_name, train_all, windows,
+    Curve, FeatureSet, H1, H2, I_FULL, I_THESIS, Samples, TrainConfig, WINDOW, augment,
+    default_rules, fit_norm, project, role_name, train_all, training_gate, windows,
 };
 use anyhow::{Context, Result, anyhow, bail};
 use gesticam_core::gate::GateConfig;
@@ -75,6 +75,12 @@ pub struct Manifest {
     pub delay_frames: u32,
     /// Per-gesture hand rules.
     pub rules: Vec<HandRule>,
+    /// Per-gesture refractory periods, frames (empty in older models: none).
+    #[serde(default)]
+    pub gesture_refractory_frames: Vec<u32>,
+    /// Causal exponential smoothing factor of the scores (0 = off).
+    #[serde(default)]
+    pub smoothing: f32,
     /// Subjects trained on.
     pub train_subjects: Vec<u32>,
     /// Subjects used for early stopping and threshold selection.
@@ -133,12 +139,24 @@ impl Manifest {
         if self.thresholds.len() != GESTURES || self.rules.len() != GESTURES {
             bail!("thresholds and rules need {GESTURES} entries each");
         }
+        if !self.gesture_refractory_frames.is_empty()
+            && self.gesture_refractory_frames.len() != GESTURES
+        {
+            bail!("gesture_refractory_frames needs {GESTURES} entries (or none)");
+        }
+        if !(0.0..1.0).contains(&self.smoothing) {
+            bail!("smoothing {} is not in [0, 1)", self.smoothing);
+        }
         Ok(DeciderConfig {
             threshold: core::array::from_fn(|g| self.thresholds[g]),
             refractory_frames: self.refractory_frames,
             use_phase: self.use_phase,
             rule: core::array::from_fn(|g| self.rules[g]),
             delay_frames: self.delay_frames,
+            gesture_refractory_frames: core::array::from_fn(|g| {
+                self.gesture_refractory_frames.get(g).copied().unwrap_or(0)
+            }),
+            smoothing: self.smoothing,
         })
     }
 
@@ -346,7 +364,7 @@ fn fit_generic<const F: usize, const I: usize>(
     progress: bool,
 ) -> Result<(Manifest, NetSet<I>, Vec<Curve>)> {
     let norm = fit_norm::<F>(fit);
-    let ts = windows::<F, I>(fit, &norm, cfg.gate, cfg)?;
+    let ts = windows::<F, I>(&augment(fit, cfg), &norm, training_gate(cfg), cfg)?;
     let vs = windows::<F, I>(val, &norm, cfg.gate, cfg)?;
     if ts.is_empty() {
         bail!("no training windows (are the sequences empty or all gaps?)");
@@ -384,6 +402,8 @@ fn fit_generic<const F: usize, const I: usize>(
         use_phase: cfg.phase_networks,
         delay_frames: 0,
         rules: default_rules().to_vec(),
+        gesture_refractory_frames: vec![0; GESTURES],
+        smoothing: 0.0,
         train_subjects: subjects(fit),
         validation_subjects: subjects(val),
         config: cfg.clone(),
@@ -431,7 +451,7 @@ fn refit_generic<const F: usize, const I: usize>(
     progress: bool,
 ) -> Result<(NetSet<I>, Vec<Curve>, f64)> {
     let norm = m.norm::<F>()?;
-    let ts = windows::<F, I>(all, &norm, cfg.gate, cfg)?;
+    let ts = windows::<F, I>(&augment(all, cfg), &norm, training_gate(cfg), cfg)?;
     let epochs: Vec<usize> = curves.iter().map(|c| c.kept_epoch + 1).collect();
     let t0 = Instant::now();
     let trained = train_all(&ts, &Samples::default(), cfg, progress, Some(&epochs));
@@ -515,9 +535,14 @@ pub fn fit(fit: &[Sequence], val: &[Sequence], cfg: &TrainConfig, progress: bool
     Ok(model)
 }
 
-/// Chooses the refractory period, the event delay and per-gesture thresholds that maximise
-/// macro-F1 on `seqs`: for each (refractory, delay) of the grids, the best common threshold,
-/// then one pass of per-gesture coordinate ascent.
+/// Settings of the (refractory, delay, smoothing) grid whose per-gesture thresholds are refined.
+const REFINE: usize = 3;
+
+/// Chooses the refractory period, the event delay, the smoothing and per-gesture thresholds
+/// that maximise macro-F1 on `seqs`: for each (refractory, delay, smoothing) of the grids, the
+/// best common threshold; for the [`REFINE`] best of those, one pass of per-gesture coordinate
+/// ascent on the thresholds; on the best result, one pass over the per-gesture refractory
+/// periods and one more over the thresholds.
 pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig) -> Result<()> {
     let never = DeciderConfig {
         threshold: [f32::INFINITY; GESTURES],
@@ -532,15 +557,33 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
     if grid.is_empty() || cfg.refractory_grid.is_empty() || cfg.delay_grid.is_empty() {
         bail!("threshold_grid, refractory_grid and delay_grid must not be empty");
     }
-    let mut best = (f64::NEG_INFINITY, base);
-    let combos = cfg
-        .refractory_grid
-        .iter()
-        .flat_map(|&r| cfg.delay_grid.iter().map(move |&d| (r, d)));
-    for (r, delay) in combos {
+    if cfg.smoothing_grid.is_empty() || cfg.smoothing_grid.iter().any(|a| !(0.0..1.0).contains(a)) {
+        bail!("smoothing_grid must not be empty and hold values in [0, 1)");
+    }
+    let per_gesture = |cur: &mut (f64, DeciderConfig<GESTURES>)| {
+        for g in (0..GESTURES).filter(|_| cfg.per_gesture_thresholds) {
+            let mut d = cur.1;
+            for &t in grid {
+                d.threshold[g] = t;
+                let f = val_f1(&cache, d);
+                if f > cur.0 {
+                    *cur = (f, d);
+                }
+            }
+        }
+    };
+    let combos = cfg.refractory_grid.iter().flat_map(|&r| {
+        cfg.delay_grid
+            .iter()
+            .flat_map(move |&d| cfg.smoothing_grid.iter().map(move |&a| (r, d, a)))
+    });
+    let mut common = Vec::new();
+    for (r, delay, smoothing) in combos {
         let mut d = DeciderConfig {
             refractory_frames: r,
             delay_frames: delay,
+            smoothing,
+            gesture_refractory_frames: [0; GESTURES],
             ..base
         };
         let mut cur = (f64::NEG_INFINITY, d);
@@ -551,23 +594,37 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
                 cur = (f, d);
             }
         }
-        for g in (0..GESTURES).filter(|_| cfg.per_gesture_thresholds) {
-            let mut d = cur.1;
-            for &t in grid {
-                d.threshold[g] = t;
-                let f = val_f1(&cache, d);
-                if f > cur.0 {
-                    cur = (f, d);
-                }
-            }
-        }
+        common.push(cur);
+    }
+    // per-gesture thresholds for the REFINE best settings by their common threshold (stable
+    // sort: ties keep grid order)
+    common.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut best = (f64::NEG_INFINITY, base);
+    for mut cur in common.into_iter().take(REFINE) {
+        per_gesture(&mut cur);
         if cur.0 > best.0 {
             best = cur;
         }
     }
+    if !cfg.gesture_refractory_grid.is_empty() {
+        // per-gesture refractory periods on the best setting, then the thresholds once more
+        for g in 0..GESTURES {
+            let mut d = best.1;
+            for &w in &cfg.gesture_refractory_grid {
+                d.gesture_refractory_frames[g] = w;
+                let f = val_f1(&cache, d);
+                if f > best.0 {
+                    best = (f, d);
+                }
+            }
+        }
+        per_gesture(&mut best);
+    }
     model.manifest.thresholds = best.1.threshold.to_vec();
     model.manifest.refractory_frames = best.1.refractory_frames;
     model.manifest.delay_frames = best.1.delay_frames;
+    model.manifest.smoothing = best.1.smoothing;
+    model.manifest.gesture_refractory_frames = best.1.gesture_refractory_frames.to_vec();
     model.manifest.validation_macro_f1 = best.0;
     Ok(())
 }

@@ -24,7 +24,8 @@ pub struct TrainArgs {
     /// A TOML training configuration (fields missing take the `better` defaults).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// A built-in configuration instead: better, thesis, thesis-unbalanced, with-gate, no-features, no-phase.
+    /// A built-in configuration instead: better, thesis, thesis-unbalanced, previous, with-gate,
+    /// no-features, no-phase, stride, no-refit, no-smoothing.
     #[arg(long, conflicts_with = "config")]
     pub preset: Option<String>,
     /// The model folder to write.

@@ -91,9 +91,9 @@ pub struct TrainConfig {
     /// Features the networks see (full).
     pub features: FeatureSet,
     /// Output gate (default: fixed-rate, a pose every 6th frame — lower 0, upper `f32::MAX`,
-    /// idle 6, min interval 6, no interleaving — which beat the motion gate, and 6 interleaved
-    /// copies, on the validation subjects; the `with-gate` preset uses the motion gate:
-    /// lower 0.8, upper 4.0, idle 15).
+    /// idle 6, min interval 6 — in 6 interleaved copies, so a window of 5 poses 6 frames apart
+    /// is scored at every frame ([`dense`]); the `stride` preset scores only every 6th frame,
+    /// the `with-gate` preset uses the motion gate: lower 0.8, upper 4.0, idle 15).
     pub gate: GateConfig,
     /// Frames before an action point labelled as the gesture's stroke (6).
     pub stroke_before: usize,
@@ -138,6 +138,22 @@ pub struct TrainConfig {
     pub refit: bool,
     /// Refine the common event threshold per gesture on the validation subjects (true).
     pub per_gesture_thresholds: bool,
+    /// Score smoothing factors tried on the validation subjects (`[0]`: off; see
+    /// `DeciderConfig::smoothing`).
+    pub smoothing_grid: Vec<f32>,
+    /// Per-gesture refractory periods tried on the validation subjects, frames (empty: none).
+    pub gesture_refractory_grid: Vec<u32>,
+    /// Staggered gate copies used to cut *training* windows (0: as many as the gate's
+    /// `interleave`). With a fixed-rate gate every `n` frames, `n` gives a window ending at every
+    /// frame: `n` times the examples, each a window the recogniser would see at another phase.
+    pub train_interleave: u32,
+    /// Polyak averaging (Adam only): the network validated and kept is an exponential moving
+    /// average of the weights with this decay per mini-batch step (0 = off, the raw weights).
+    /// Averaging along the optimiser's path is an ensemble at no inference cost.
+    pub weight_averaging: f32,
+    /// Time-warp augmentation: every fitting sequence is added again resampled at each of these
+    /// speeds (1.2 = 20 % faster), tags moved with it (empty: none).
+    pub time_warp: Vec<f32>,
 }
 
 impl Default for TrainConfig {
@@ -147,13 +163,15 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The better configuration: all features, the gate, phase networks, Adam on balanced
-    /// cross-entropy with early stopping.
+    /// The better configuration: all features, fixed-rate windows scored at every frame, phase
+    /// networks, Adam on balanced cross-entropy with early stopping, then refitting on every
+    /// training subject; score smoothing and per-gesture refractory periods chosen on the
+    /// validation subjects.
     pub fn better() -> Self {
         TrainConfig {
             name: "better".into(),
             features: FeatureSet::Full,
-            gate: fixed_rate(6),
+            gate: dense(6),
             stroke_before: 6,
             stroke_after: 3,
             phase_networks: true,
@@ -178,8 +196,13 @@ impl TrainConfig {
             seed: 5,
             input_noise: 0.0,
             oversample_positives: false,
-            refit: false,
+            refit: true,
             per_gesture_thresholds: true,
+            smoothing_grid: vec![0.0, 0.5, 0.7, 0.8, 0.9],
+            gesture_refractory_grid: vec![0, 20, 30, 45, 60, 90],
+            train_interleave: 0,
+            time_warp: Vec::new(),
+            weight_averaging: 0.0,
         }
     }
 
@@ -199,14 +222,31 @@ impl TrainConfig {
                 target_mse: 0.05,
                 max_epochs: 10,
             },
+            ..TrainConfig::previous()
+        }
+    }
+
+    /// `better` as it was before dense scoring, refitting, smoothing and per-gesture refractory
+    /// periods (issue 5, first round): a window scored every 6th frame, networks fitted on the
+    /// training subjects without the validation ones.
+    pub fn previous() -> Self {
+        TrainConfig {
+            name: "previous".into(),
+            gate: fixed_rate(6),
+            refit: false,
+            smoothing_grid: vec![0.0],
+            gesture_refractory_grid: Vec::new(),
             ..TrainConfig::better()
         }
     }
 
-    /// A named built-in configuration: `better`, `thesis`, or an ablation of `better`:
-    /// `no-features` (thesis features), `with-gate` (the motion gate instead of fixed-rate
-    /// windows), `no-phase` (no preparation/retraction networks), `thesis-unbalanced` (the
-    /// thesis without balancing).
+    /// A named built-in configuration: `better`, `thesis`, `previous` (see
+    /// [`TrainConfig::previous`]), or an ablation of `better`: `no-features` (thesis features),
+    /// `with-gate` (the motion gate instead of fixed-rate windows), `no-phase` (no
+    /// preparation/retraction networks), `stride` (score every 6th frame only, train on those
+    /// windows), `no-refit` (networks from the fitting subjects only), `no-smoothing` (no score
+    /// smoothing, no per-gesture refractory periods); `thesis-unbalanced` (the thesis without
+    /// balancing).
     pub fn named(name: &str) -> Result<Self> {
         let b = TrainConfig::better();
         Ok(match name {
@@ -232,8 +272,25 @@ impl TrainConfig {
                 phase_networks: false,
                 ..b
             },
+            "stride" => TrainConfig {
+                name: name.into(),
+                gate: fixed_rate(6),
+                ..b
+            },
+            "no-refit" => TrainConfig {
+                name: name.into(),
+                refit: false,
+                ..b
+            },
+            "no-smoothing" => TrainConfig {
+                name: name.into(),
+                smoothing_grid: vec![0.0],
+                gesture_refractory_grid: Vec::new(),
+                ..b
+            },
+            "previous" => TrainConfig::previous(),
             other => bail!(
-                "unknown configuration {other:?} (better, thesis, thesis-unbalanced, no-features, with-gate, no-phase)"
+                "unknown configuration {other:?} (better, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, no-refit, no-smoothing)"
             ),
         })
     }
@@ -241,6 +298,15 @@ impl TrainConfig {
     /// Reads a TOML configuration; missing fields take the [`TrainConfig::better`] defaults.
     pub fn from_toml(text: &str) -> Result<Self> {
         Ok(toml::from_str(text)?)
+    }
+}
+
+/// [`fixed_rate`] in `n` staggered copies: a window of poses `n` frames apart ends at every
+/// frame (the networks run at every frame instead of every `n`-th).
+pub fn dense(n: u32) -> GateConfig {
+    GateConfig {
+        interleave: n,
+        ..fixed_rate(n)
     }
 }
 
@@ -265,6 +331,80 @@ pub fn motion_gate() -> GateConfig {
         min_interval_frames: 1,
         interleave: 1,
     }
+}
+
+/// The gate that cuts training windows: the run-time gate with
+/// [`TrainConfig::train_interleave`] copies (when set).
+pub fn training_gate(cfg: &TrainConfig) -> GateConfig {
+    let mut g = cfg.gate;
+    if cfg.train_interleave > 0 {
+        g.interleave = cfg.train_interleave;
+    }
+    g
+}
+
+/// `seq` resampled at `speed` (1.2 plays it 20 % faster): frame `j` of the result is frame
+/// `j·speed` of the source, linearly interpolated (angles across the ±π cut take the nearer
+/// frame; a gap on either side is a gap); hand velocities are recomputed from the resampled
+/// hands exactly as [`crate::features::sequence_features`] computes them; tags move to
+/// `round(frame / speed)`. Causality is untouched: this only makes training sequences.
+pub fn time_warp(seq: &Sequence, speed: f32) -> Sequence {
+    let n = seq.frames.len();
+    if n == 0 || !(speed.is_finite() && speed > 0.0) {
+        return seq.clone();
+    }
+    let m = ((n - 1) as f64 / speed as f64).floor() as usize + 1;
+    let mut frames: Vec<Option<[f32; FULL]>> = Vec::with_capacity(m);
+    for j in 0..m {
+        let x = j as f64 * speed as f64;
+        let i = (x.floor() as usize).min(n - 1);
+        let frac = (x - i as f64) as f32;
+        let f = match (seq.frames[i], seq.frames.get(i + 1).copied().flatten()) {
+            (Some(a), _) if frac < 1e-6 => Some(a),
+            (Some(a), Some(b)) => Some(core::array::from_fn(|k| {
+                if k < THESIS && (b[k] - a[k]).abs() > core::f32::consts::PI {
+                    if frac < 0.5 { a[k] } else { b[k] }
+                } else {
+                    a[k] + frac * (b[k] - a[k])
+                }
+            })),
+            _ => None,
+        };
+        frames.push(f);
+    }
+    // velocities (25..31) from the resampled hands (9..15), 0 after a gap
+    for j in (0..m).rev() {
+        let prev = if j > 0 { frames[j - 1] } else { None };
+        if let Some(f) = frames[j].as_mut() {
+            for k in 0..6 {
+                f[25 + k] = prev.map_or(0.0, |p| f[9 + k] - p[9 + k]);
+            }
+        }
+    }
+    let tags = seq
+        .tags
+        .iter()
+        .map(|t| crate::features::TagFrame {
+            frame: ((t.frame as f64 / speed as f64).round() as usize).min(m - 1),
+            gesture: t.gesture,
+        })
+        .collect();
+    Sequence {
+        name: format!("{}@{speed}", seq.name),
+        subject: seq.subject,
+        frames,
+        tags,
+    }
+}
+
+/// The fitting sequences and, for each [`TrainConfig::time_warp`] speed, their resampled
+/// copies.
+pub fn augment(seqs: &[Sequence], cfg: &TrainConfig) -> Vec<Sequence> {
+    let mut out = seqs.to_vec();
+    for &speed in &cfg.time_warp {
+        out.extend(seqs.iter().map(|s| time_warp(s, speed)));
+    }
+    out
 }
 
 /// Frame-level targets of one sequence.
@@ -750,6 +890,12 @@ pub fn train_one(
             let mut v2 = vec![0f32; net.p.len()];
             let mut step = 0i32;
             let mut best = (f32::INFINITY, net.p.clone(), 0usize);
+            let avg_decay = if (0.0..1.0).contains(&cfg.weight_averaging) {
+                cfg.weight_averaging
+            } else {
+                0.0
+            };
+            let mut avg = net.clone();
             let max_epochs = fixed_epochs.unwrap_or(max_epochs);
             for epoch in 0..max_epochs {
                 shuffle(&mut idx, &mut rng);
@@ -789,17 +935,25 @@ pub fn train_one(
                         v2[k] = b2 * v2[k] + (1.0 - b2) * gk * gk;
                         net.p[k] -= lr * (m[k] / c1) / ((v2[k] / c2).sqrt() + eps);
                     }
+                    if avg_decay > 0.0 {
+                        // bias-corrected like Adam's moments: early steps follow the weights
+                        let d = avg_decay.min(step as f32 / (step as f32 + 10.0));
+                        for (a, p) in avg.p.iter_mut().zip(&net.p) {
+                            *a = d * *a + (1.0 - d) * p;
+                        }
+                    }
                 }
+                let kept = if avg_decay > 0.0 { &avg } else { &net };
                 curve.train.push((tot / wsum.max(1.0)) as f32);
                 let vl = if vidx.is_empty() {
                     curve.train[epoch]
                 } else {
-                    mean_loss(&net, val, &vidx, role, true, w_pos)
+                    mean_loss(kept, val, &vidx, role, true, w_pos)
                 };
                 curve.validation.push(vl);
                 // with a fixed epoch count the last epoch is kept
                 if fixed_epochs.is_some() || vl < best.0 {
-                    best = (vl, net.p.clone(), epoch);
+                    best = (vl, kept.p.clone(), epoch);
                 } else if epoch >= best.2 + patience {
                     break;
                 }
@@ -929,6 +1083,42 @@ mod tests {
     }
 
     #[test]
+    fn time_warp_resamples_frames_tags_and_velocities() {
+        let mut seq = toy_seq();
+        seq.frames[10] = None;
+        let fast = time_warp(&seq, 2.0);
+        assert_eq!(fast.frames.len(), 30);
+        assert_eq!(fast.tags[0].frame, 15);
+        assert!(fast.frames[5].is_none(), "source frame 10 is a gap");
+        // hands move 0.05 per source frame in 20..40: 0.1 per frame at twice the speed
+        let f = fast.frames[12].unwrap();
+        assert!((f[25] - 0.1).abs() < 1e-5, "velocity {}", f[25]);
+        assert!(
+            fast.frames[6].unwrap()[25] == 0.0,
+            "velocity after a gap is 0"
+        );
+        let slow = time_warp(&seq, 0.5);
+        assert_eq!(slow.frames.len(), 119);
+        assert_eq!(slow.tags[0].frame, 60);
+        let mid = slow.frames[51].unwrap();
+        assert!((mid[9] - 0.275).abs() < 1e-5, "interpolated {}", mid[9]);
+        // angles across the ±π cut are not averaged through 0
+        let mut wrap = toy_seq();
+        wrap.frames[0].as_mut().unwrap()[0] = 3.1;
+        wrap.frames[1].as_mut().unwrap()[0] = -3.1;
+        let w = time_warp(&wrap, 0.5);
+        assert!(w.frames[1].unwrap()[0].abs() > 3.0);
+        // bad speeds leave the sequence alone; augment adds one copy per speed
+        assert_eq!(time_warp(&seq, f32::NAN).frames.len(), 60);
+        assert_eq!(time_warp(&seq, -1.0).frames.len(), 60);
+        let cfg = TrainConfig {
+            time_warp: vec![0.8, 1.25],
+            ..TrainConfig::better()
+        };
+        assert_eq!(augment(&[seq], &cfg).len(), 3);
+    }
+
+    #[test]
     fn training_is_deterministic_and_learns_a_toy_problem() {
         let mut s = Samples {
             dim: 3,
@@ -969,6 +1159,25 @@ mod tests {
         let thesis = TrainConfig::thesis();
         let (_, c) = train_one(&s, &s, role, &thesis, 0, "x", None);
         assert!(!c.train.is_empty());
+        // Polyak averaging: deterministic, other weights, still learns; a bad decay is "off"
+        let avg = TrainConfig {
+            weight_averaging: 0.99,
+            ..cfg.clone()
+        };
+        let (a1, ca) = train_one(&s, &s, role, &avg, 0, "x", None);
+        let (a2, _) = train_one(&s, &s, role, &avg, 0, "x", None);
+        assert_eq!(a1.p, a2.p);
+        assert_ne!(a1.p, n1.p);
+        assert!(ca.validation.last().unwrap() < &ca.validation[0]);
+        let acc = (0..s.len())
+            .filter(|&i| (a1.forward(s.row(i), &mut sc) > 0.5) == s.target(i, role))
+            .count();
+        assert!(acc > 500, "averaged accuracy {acc}/600");
+        let bad = TrainConfig {
+            weight_averaging: f32::NAN,
+            ..cfg.clone()
+        };
+        assert_eq!(train_one(&s, &s, role, &bad, 0, "x", None).0.p, n1.p);
     }
 
     #[test]

@@ -391,6 +391,10 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
                 use_phase: fixed,
                 rule: [HandRule::Either; recog::GESTURES],
                 delay_frames: if fixed { 4 } else { 0 },
+                gesture_refractory_frames: core::array::from_fn(|g| {
+                    if fixed { 0 } else { 3 * g as u32 }
+                }),
+                smoothing: if fixed { 0.0 } else { 0.5 },
             },
         };
         let nb: Vec<(Role, &[u8])> = roles
@@ -413,6 +417,8 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
             use_phase: false,
             rule: [HandRule::Either; recog::GESTURES],
             delay_frames: 0,
+            gesture_refractory_frames: [0; recog::GESTURES],
+            smoothing: 0.0,
         },
     };
     let bad_role = [(

@@ -51,7 +51,8 @@ fn synthetic(subject: u32, g: u8, frames: usize) -> Sequence {
 
 fn quick_config() -> TrainConfig {
     TrainConfig {
-        negatives: 2000,
+        // dense windows: six per stroke frame, so six times the 2000 negatives of the stride era
+        negatives: 12_000,
         optimizer: Optimizer::Adam {
             lr: 0.005,
             batch: 16,
@@ -88,6 +89,32 @@ fn model_round_trip_and_refusals() {
     let tp: u32 = c.tp.iter().sum();
     let tags: usize = seqs.iter().map(|s| s.tags.len()).sum();
     assert!(tp as usize * 2 > tags, "{tp} of {tags} tags found");
+
+    // decision settings outside their range are refused, naming the manifest; a manifest
+    // without the newer fields (an older model) loads with them off
+    let mj = dir.join("model.json");
+    let good = std::fs::read_to_string(&mj).unwrap();
+    let mut j: serde_json::Value = serde_json::from_str(&good).unwrap();
+    j["smoothing"] = serde_json::json!(1.5);
+    std::fs::write(&mj, j.to_string()).unwrap();
+    let e = format!("{:#}", Model::load(&dir).err().unwrap());
+    assert!(e.contains("model.json") && e.contains("smoothing"), "{e}");
+    j["smoothing"] = serde_json::json!(0.0);
+    j["gesture_refractory_frames"] = serde_json::json!([1, 2, 3]);
+    std::fs::write(&mj, j.to_string()).unwrap();
+    let e = format!("{:#}", Model::load(&dir).err().unwrap());
+    assert!(e.contains("gesture_refractory_frames"), "{e}");
+    let o = j.as_object_mut().unwrap();
+    o.remove("gesture_refractory_frames");
+    o.remove("smoothing");
+    std::fs::write(&mj, j.to_string()).unwrap();
+    let old = Model::load(&dir).unwrap();
+    assert_eq!(old.manifest.smoothing, 0.0);
+    assert_eq!(
+        old.manifest.decider().unwrap().gesture_refractory_frames,
+        [0; 12]
+    );
+    std::fs::write(&mj, &good).unwrap();
 
     // a blob of another version
     let f = dir.join(&back.manifest.nets[0].f32_file);

@@ -11,7 +11,8 @@
 //! - `gestures` (22) — the whole recogniser on a feature sequence. Input: a format byte (0 f32,
 //!   1 int16), gate (lower, upper f32; idle, min interval, interleave u32), standardisation (`FEATURES`
 //!   means, `FEATURES` reciprocal deviations), decider (`GESTURES` thresholds f32, refractory
-//!   u32, delay u32, use-phase u8, `GESTURES` hand-rule bytes), `m` u32 networks each `(role kind u8,
+//!   u32, delay u32, use-phase u8, `GESTURES` hand-rule bytes, `GESTURES` per-gesture refractory
+//!   u32, smoothing f32), `m` u32 networks each `(role kind u8,
 //!   gesture u8, hand u8, blob)`, `t` u32 frames each `present u8` then (if 1) `FEATURES` f32.
 //!   Output: a status byte, then per frame the event byte (0 none, else gesture + 1), the gate
 //!   decision byte and the `m` raw network outputs (f32).
@@ -138,6 +139,10 @@ pub fn encode_gestures(
             HandRule::Both => 1,
         })?;
     }
+    for &f in &s.decider.gesture_refractory_frames {
+        w.u32(f)?;
+    }
+    w.f32s(&[s.decider.smoothing])?;
     w.u32(nets.len() as u32)?;
     for (r, b) in nets {
         w.bytes(&role_bytes(r))?;
@@ -251,6 +256,11 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
             _ => return Err(VectorError::BadInput),
         };
     }
+    let mut gesture_refractory_frames = [0u32; GESTURES];
+    for x in gesture_refractory_frames.iter_mut() {
+        *x = r.u32()?;
+    }
+    let [smoothing] = r.f32s::<1>()?;
     let count = r.u32()? as usize;
     if count > MAX_NETS {
         return Err(VectorError::BadInput);
@@ -287,6 +297,8 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
                 use_phase,
                 rule,
                 delay_frames,
+                gesture_refractory_frames,
+                smoothing,
             },
         },
         roles,
