@@ -103,6 +103,10 @@ pub struct TrainConfig {
     pub phase_networks: bool,
     /// Negative samples per network: every hard negative plus random ones up to this (20000).
     pub negatives: usize,
+    /// At most this many hard negatives (stroke samples of other gestures) per network, a
+    /// random subset (0 = all of them, the default). With dense windows there are six times as
+    /// many, and all of them would crowd the rest windows out of the `negatives` budget.
+    pub hard_negatives: usize,
     /// Hand speed below which (and near the rest pose) a frame is at rest, shoulder widths per
     /// frame (0.015).
     pub rest_speed: f32,
@@ -176,6 +180,7 @@ impl TrainConfig {
             stroke_after: 3,
             phase_networks: true,
             negatives: 20_000,
+            hard_negatives: 0,
             rest_speed: 0.015,
             rest_distance: 0.35,
             max_phase_frames: 45,
@@ -758,23 +763,31 @@ pub struct Curve {
 }
 
 /// Indices of the samples a network trains on: every positive, every hard negative (a stroke
-/// sample of another gesture), and random other negatives up to `negatives` in all.
-fn pick(s: &Samples, role: Role, negatives: usize, rng: &mut Pcg32) -> Vec<usize> {
+/// sample of another gesture) or a random `hard` of them when `hard > 0`, and random other
+/// negatives up to `negatives` in all.
+fn pick(s: &Samples, role: Role, negatives: usize, hard: usize, rng: &mut Pcg32) -> Vec<usize> {
     let (mut pos, rest): (Vec<usize>, Vec<usize>) = (0..s.len()).partition(|&i| s.target(i, role));
-    let (hard, mut neg): (Vec<usize>, Vec<usize>) =
+    let (mut hard_neg, mut neg): (Vec<usize>, Vec<usize>) =
         rest.into_iter().partition(|&i| s.stroke[i].is_some());
-    let negatives = negatives.saturating_sub(hard.len());
-    pos.extend(hard);
-    // partial Fisher–Yates for the negatives
-    let k = negatives.min(neg.len());
-    for a in 0..k {
-        let b = a + (rng.next_u64() % (neg.len() - a) as u64) as usize;
-        neg.swap(a, b);
+    if hard > 0 {
+        partial_shuffle(&mut hard_neg, hard, rng);
     }
-    neg.truncate(k);
+    let negatives = negatives.saturating_sub(hard_neg.len());
+    pos.extend(hard_neg);
+    partial_shuffle(&mut neg, negatives, rng);
     pos.extend(neg);
     pos.sort_unstable();
     pos
+}
+
+/// Keeps a uniformly random `k` of `v` (partial Fisher–Yates); all of it when `k ≥ len`.
+fn partial_shuffle(v: &mut Vec<usize>, k: usize, rng: &mut Pcg32) {
+    let k = k.min(v.len());
+    for a in 0..k {
+        let b = a + (rng.next_u64() % (v.len() - a) as u64) as usize;
+        v.swap(a, b);
+    }
+    v.truncate(k);
 }
 
 fn shuffle(v: &mut [usize], rng: &mut Pcg32) {
@@ -818,7 +831,7 @@ pub fn train_one(
 ) -> (TrainNet, Curve) {
     let mut rng = Pcg32::seed_from_u64(cfg.seed.wrapping_mul(1_000_003).wrapping_add(index));
     let mut net = TrainNet::new(train.dim, &mut rng);
-    let mut idx = pick(train, role, cfg.negatives, &mut rng);
+    let mut idx = pick(train, role, cfg.negatives, cfg.hard_negatives, &mut rng);
     if cfg.oversample_positives {
         let pos: Vec<usize> = idx
             .iter()
@@ -831,7 +844,7 @@ pub fn train_one(
             idx.extend(pos.iter().cycle().take(extra));
         }
     }
-    let vidx = pick(val, role, cfg.negatives / 3, &mut rng);
+    let vidx = pick(val, role, cfg.negatives / 3, cfg.hard_negatives / 3, &mut rng);
     let npos = idx
         .iter()
         .filter(|&&i| train.target(i, role))
