@@ -540,7 +540,7 @@ const REFINE: usize = 3;
 
 /// Chooses the refractory period, the event delay, the smoothing and per-gesture thresholds
 /// that maximise macro-F1 on `seqs`: for each (refractory, delay, smoothing) of the grids, the
-/// best common threshold; for the [`REFINE`] best of those, one pass of per-gesture coordinate
+/// best common threshold; for the `REFINE` (3) best of those, one pass of per-gesture coordinate
 /// ascent on the thresholds; on the best result, one pass over the per-gesture refractory
 /// periods and one more over the thresholds.
 pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig) -> Result<()> {

@@ -844,7 +844,13 @@ pub fn train_one(
             idx.extend(pos.iter().cycle().take(extra));
         }
     }
-    let vidx = pick(val, role, cfg.negatives / 3, cfg.hard_negatives / 3, &mut rng);
+    let vidx = pick(
+        val,
+        role,
+        cfg.negatives / 3,
+        cfg.hard_negatives / 3,
+        &mut rng,
+    );
     let npos = idx
         .iter()
         .filter(|&&i| train.target(i, role))
@@ -1093,6 +1099,45 @@ mod tests {
         assert!(!l.preparation[10], "rest is not preparation");
         assert!(l.retraction[34] && l.retraction[45]);
         assert!(!l.retraction[55]);
+    }
+
+    #[test]
+    fn pick_caps_hard_negatives_and_fills_with_rest() {
+        // 10 positives (gesture 0), 100 hard negatives (gesture 1), 1000 rest samples
+        let mut s = Samples {
+            dim: 1,
+            ..Samples::default()
+        };
+        for k in 0..1110 {
+            s.x.push(0.0);
+            s.stroke.push(match k {
+                0..10 => Some(0),
+                10..110 => Some(1),
+                _ => None,
+            });
+            s.preparation.push(false);
+            s.retraction.push(false);
+        }
+        let role = Role::Gesture {
+            gesture: 0,
+            hand: gesticam_core::gestures::Hand::Body,
+        };
+        let count = |idx: &[usize]| {
+            let hard = idx.iter().filter(|&&i| s.stroke[i] == Some(1)).count();
+            let rest = idx.iter().filter(|&&i| s.stroke[i].is_none()).count();
+            (hard, rest)
+        };
+        let mut rng = Pcg32::seed_from_u64(1);
+        // no cap: every hard negative, rest up to 150 negatives in all
+        let all = pick(&s, role, 150, 0, &mut rng);
+        assert_eq!(count(&all), (100, 50));
+        // a cap of 20: 20 hard, 130 rest; every positive either way, no index twice
+        let capped = pick(&s, role, 150, 20, &mut rng);
+        assert_eq!(count(&capped), (20, 130));
+        assert!((0..10).all(|i| capped.contains(&i)));
+        assert!(capped.windows(2).all(|w| w[0] < w[1]));
+        // a cap above the supply and a budget above the samples take everything
+        assert_eq!(pick(&s, role, 5000, 500, &mut rng).len(), 1110);
     }
 
     #[test]
