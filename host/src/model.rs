@@ -19,17 +19,24 @@ use gesticam_core::gestures::{
     Decider, DeciderConfig, Event, HandRule, PoseNorm, Recognizer, Role,
 };
 use gesticam_core::mlp::fixed::{MlpQ15, quantize};
-use gesticam_core::mlp::{Mlp, Network, blob};
+use gesticam_core::mlp::{Mean, Mlp, Network, blob};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
 /// Manifest format name.
 pub const FORMAT: &str = "gesticam-model";
-/// Manifest format version.
-pub const VERSION: u32 = 1;
-/// Most networks in a model.
+/// Manifest format version (2: `ensemble`; version 1 manifests, which have a single set, are
+/// still read).
+pub const VERSION: u32 = 2;
+/// Most network roles in a model (the recogniser's capacity).
 pub const MAX_NETS: usize = 16;
+/// Most ensemble members per role.
+pub const MAX_ENSEMBLE: usize = 8;
+
+fn one() -> usize {
+    1
+}
 
 /// One network of a model.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -63,7 +70,10 @@ pub struct Manifest {
     pub norm_mean: Vec<f32>,
     /// Standardisation reciprocal standard deviations.
     pub norm_inv_std: Vec<f32>,
-    /// The networks.
+    /// Networks per role, averaged (1 in version 1 manifests).
+    #[serde(default = "one")]
+    pub ensemble: usize,
+    /// The networks, role-major: entry `r·ensemble + m` is member `m` of role `r`.
     pub nets: Vec<NetEntry>,
     /// Per-gesture event thresholds.
     pub thresholds: Vec<f32>,
@@ -160,8 +170,37 @@ impl Manifest {
         })
     }
 
+    /// One role per group of `ensemble` networks.
     fn roles(&self) -> Vec<Role> {
-        self.nets.iter().map(|n| n.role).collect()
+        self.nets
+            .iter()
+            .step_by(self.ensemble.max(1))
+            .map(|n| n.role)
+            .collect()
+    }
+
+    /// Checks the ensemble layout: `1 ≤ ensemble ≤ MAX_ENSEMBLE`, a whole number of groups,
+    /// at most [`MAX_NETS`] roles, and one role within each group.
+    pub fn check_ensemble(&self) -> Result<()> {
+        let e = self.ensemble;
+        if !(1..=MAX_ENSEMBLE).contains(&e) {
+            bail!("ensemble {e}: expected 1 to {MAX_ENSEMBLE}");
+        }
+        if self.nets.is_empty() || !self.nets.len().is_multiple_of(e) {
+            bail!(
+                "{} networks are not a whole number of ensembles of {e}",
+                self.nets.len()
+            );
+        }
+        if self.nets.len() / e > MAX_NETS {
+            bail!("{} network roles, at most {MAX_NETS}", self.nets.len() / e);
+        }
+        for (g, group) in self.nets.chunks(e).enumerate() {
+            if group.iter().any(|n| n.role != group[0].role) {
+                bail!("ensemble group {g} mixes roles");
+            }
+        }
+        Ok(())
     }
 }
 
@@ -177,11 +216,15 @@ fn run_generic<const F: usize, const I: usize, N: Network<I>>(
     keep_scores: bool,
 ) -> Result<(Vec<(usize, u8)>, FrameScores)> {
     let roles = m.roles();
-    let refs: Vec<&N> = nets.iter().collect();
-    let mut r = Recognizer::<F, WINDOW, I, GESTURES, MAX_NETS, &N>::new(
+    let means = nets
+        .chunks(m.ensemble.max(1))
+        .map(Mean::new)
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| anyhow!("{e}"))?;
+    let mut r = Recognizer::<F, WINDOW, I, GESTURES, MAX_NETS, Mean<N>>::new(
         m.norm::<F>()?,
         m.gate,
-        &refs,
+        &means,
         &roles,
         decider,
     )
@@ -289,9 +332,9 @@ impl Model {
             std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
         let m: Manifest = serde_json::from_str(&text)
             .with_context(|| format!("{}: not a model manifest", p.display()))?;
-        if m.format != FORMAT || m.version != VERSION {
+        if m.format != FORMAT || !(1..=VERSION).contains(&m.version) {
             bail!(
-                "{}: format {:?} version {}, expected {FORMAT:?} version {VERSION}",
+                "{}: format {:?} version {}, expected {FORMAT:?} version 1 to {VERSION}",
                 p.display(),
                 m.format,
                 m.version
@@ -305,13 +348,8 @@ impl Model {
                 m.hidden
             );
         }
-        if m.nets.len() > MAX_NETS {
-            bail!(
-                "{}: {} networks, at most {MAX_NETS}",
-                p.display(),
-                m.nets.len()
-            );
-        }
+        m.check_ensemble()
+            .with_context(|| format!("{}", p.display()))?;
         m.decider().with_context(|| format!("{}", p.display()))?;
         fn read<const I: usize>(dir: &Path, m: &Manifest) -> Result<NetSet<I>> {
             let mut set = NetSet {
@@ -380,7 +418,7 @@ fn fit_generic<const F: usize, const I: usize>(
     let t0 = Instant::now();
     let trained = train_all(&ts, &vs, cfg, progress, None);
     let secs = t0.elapsed().as_secs_f64();
-    let (set, entries, curves) = to_sets::<I>(trained)?;
+    let (set, entries, curves) = to_sets::<I>(trained, cfg.ensemble.max(1))?;
     let subjects = |s: &[Sequence]| {
         let mut v: Vec<u32> = s.iter().map(|q| q.subject).collect();
         v.sort_unstable();
@@ -394,6 +432,7 @@ fn fit_generic<const F: usize, const I: usize>(
         window: WINDOW,
         hidden: [H1, H2],
         gate: cfg.gate,
+        ensemble: cfg.ensemble.max(1),
         norm_mean: norm.mean.to_vec(),
         norm_inv_std: norm.inv_std.to_vec(),
         nets: entries,
@@ -415,19 +454,27 @@ fn fit_generic<const F: usize, const I: usize>(
 
 type Trained = Vec<(Role, crate::train::TrainNet, Curve)>;
 
-fn to_sets<const I: usize>(trained: Trained) -> Result<(NetSet<I>, Vec<NetEntry>, Vec<Curve>)> {
+/// Core networks and manifest entries of role-major trained networks (`ensemble` per role).
+fn to_sets<const I: usize>(
+    trained: Trained,
+    ensemble: usize,
+) -> Result<(NetSet<I>, Vec<NetEntry>, Vec<Curve>)> {
     let mut set = NetSet::<I> {
         f32: Vec::new(),
         q15: Vec::new(),
     };
     let mut entries = Vec::new();
     let mut curves = Vec::new();
-    for (role, tn, curve) in trained {
+    for (k, (role, tn, curve)) in trained.into_iter().enumerate() {
         let mut m = Mlp::<I, H1, H2>::ZERO;
         tn.to_core(&mut m)?;
         let mut q = MlpQ15::<I, H1, H2>::ZERO;
         quantize(&m, &mut q).map_err(|e| anyhow!("quantising {}: {e}", role_name(&role)))?;
-        let name = role_name(&role);
+        let name = if ensemble > 1 {
+            format!("{}.m{}", role_name(&role), k % ensemble)
+        } else {
+            role_name(&role)
+        };
         entries.push(NetEntry {
             role,
             f32_file: format!("{name}.f32.gcnn"),
@@ -456,7 +503,7 @@ fn refit_generic<const F: usize, const I: usize>(
     let t0 = Instant::now();
     let trained = train_all(&ts, &Samples::default(), cfg, progress, Some(&epochs));
     let secs = t0.elapsed().as_secs_f64();
-    let (set, _, curves) = to_sets::<I>(trained)?;
+    let (set, _, curves) = to_sets::<I>(trained, m.ensemble.max(1))?;
     Ok((set, curves, secs))
 }
 

@@ -515,6 +515,13 @@ pub fn trained_vectors(a: &TrainedVectorsArgs) -> Result<()> {
             a.model.display()
         );
     };
+    if model.manifest.ensemble != 1 {
+        bail!(
+            "{}: an ensemble of {} (the board vectors hold one network per role)",
+            a.model.display(),
+            model.manifest.ensemble
+        );
+    }
     let subjects = parse_subjects(&a.subjects)?;
     let mut seqs = load(&a.msrc12, &subjects)?;
     seqs.truncate(a.sequences);

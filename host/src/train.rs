@@ -158,6 +158,11 @@ pub struct TrainConfig {
     /// Time-warp augmentation: every fitting sequence is added again resampled at each of these
     /// speeds (1.2 = 20 % faster), tags moved with it (empty: none).
     pub time_warp: Vec<f32>,
+    /// Independently seeded networks per role whose outputs are averaged before the decider
+    /// (`gesticam_core::mlp::Mean`) (1: a single set). Member 0 is the network a single-set
+    /// model trains; member `m` draws its initialisation and samples from network index
+    /// `k + 64·m`. Costs `ensemble` times the training and the per-window inference.
+    pub ensemble: usize,
 }
 
 impl Default for TrainConfig {
@@ -208,6 +213,7 @@ impl TrainConfig {
             train_interleave: 0,
             time_warp: Vec::new(),
             weight_averaging: 0.0,
+            ensemble: 1,
         }
     }
 
@@ -249,7 +255,8 @@ impl TrainConfig {
     /// [`TrainConfig::previous`]), or an ablation of `better`: `no-features` (thesis features),
     /// `with-gate` (the motion gate instead of fixed-rate windows), `no-phase` (no
     /// preparation/retraction networks), `stride` (score every 6th frame only, train on those
-    /// windows), `no-refit` (networks from the fitting subjects only), `no-smoothing` (no score
+    /// windows), `stride-ensemble3` (`stride` with three seeded network sets averaged),
+    /// `no-refit` (networks from the fitting subjects only), `no-smoothing` (no score
     /// smoothing, no per-gesture refractory periods); `thesis-unbalanced` (the thesis without
     /// balancing).
     pub fn named(name: &str) -> Result<Self> {
@@ -293,9 +300,15 @@ impl TrainConfig {
                 gesture_refractory_grid: Vec::new(),
                 ..b
             },
+            "stride-ensemble3" => TrainConfig {
+                name: name.into(),
+                gate: fixed_rate(6),
+                ensemble: 3,
+                ..b
+            },
             "previous" => TrainConfig::previous(),
             other => bail!(
-                "unknown configuration {other:?} (better, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, no-refit, no-smoothing)"
+                "unknown configuration {other:?} (better, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-refit, no-smoothing)"
             ),
         })
     }
@@ -1009,8 +1022,15 @@ pub fn role_name(r: &Role) -> String {
     }
 }
 
-/// Trains every network; `progress` shows a bar when true; `epochs` fixes each network's
-/// epoch count (refitting) instead of early stopping.
+/// Network index of ensemble member `member` of the `k`-th role (seeds its random choices).
+pub fn member_index(k: usize, member: usize) -> u64 {
+    (k + 64 * member) as u64
+}
+
+/// Trains every network of every ensemble member, role-major: entry `r·E + m` is member `m`
+/// of role `r` (`E` = [`TrainConfig::ensemble`], at least 1); `progress` shows a bar when
+/// true; `epochs` (in the same order) fixes each network's epoch count (refitting) instead of
+/// early stopping.
 pub fn train_all(
     train: &Samples,
     val: &Samples,
@@ -1019,8 +1039,9 @@ pub fn train_all(
     epochs: Option<&[usize]>,
 ) -> Vec<(Role, TrainNet, Curve)> {
     let rs = roles(cfg);
+    let members = cfg.ensemble.max(1);
     let bar = if progress {
-        ProgressBar::new(rs.len() as u64)
+        ProgressBar::new((rs.len() * members) as u64)
     } else {
         ProgressBar::hidden()
     };
@@ -1032,12 +1053,18 @@ pub fn train_all(
     bar.set_prefix(format!("training {}", cfg.name));
     let mut out = Vec::new();
     for (k, r) in rs.iter().enumerate() {
-        let name = role_name(r);
-        bar.set_message(name.clone());
-        let fixed = epochs.and_then(|e| e.get(k).copied());
-        let (net, curve) = train_one(train, val, *r, cfg, k as u64, &name, fixed);
-        out.push((*r, net, curve));
-        bar.inc(1);
+        for m in 0..members {
+            let name = if members > 1 {
+                format!("{}.m{m}", role_name(r))
+            } else {
+                role_name(r)
+            };
+            bar.set_message(name.clone());
+            let fixed = epochs.and_then(|e| e.get(k * members + m).copied());
+            let (net, curve) = train_one(train, val, *r, cfg, member_index(k, m), &name, fixed);
+            out.push((*r, net, curve));
+            bar.inc(1);
+        }
     }
     bar.finish_and_clear();
     out

@@ -154,10 +154,88 @@ fn model_round_trip_and_refusals() {
     let mj = dir2.join("model.json");
     let text = std::fs::read_to_string(&mj)
         .unwrap()
-        .replace("\"version\": 1", "\"version\": 7");
+        .replace("\"version\": 2", "\"version\": 7");
     std::fs::write(&mj, text).unwrap();
     let e = Model::load(&dir2).err().unwrap().to_string();
     assert!(e.contains("version 7"), "{e}");
+}
+
+#[test]
+fn ensembles_average_seeded_sets_and_bad_layouts_are_refused() {
+    let seqs: Vec<Sequence> = (1..=4)
+        .flat_map(|s| (0..3).map(move |g| synthetic(s, g, 1800)))
+        .collect();
+    let stride = TrainConfig {
+        gate: gesticam_host::train::fixed_rate(6),
+        negatives: 2000,
+        ..quick_config()
+    };
+    let single = model::train_on(&seqs, &[1, 2, 3, 4], &stride, false).unwrap();
+    let cfg = TrainConfig {
+        ensemble: 2,
+        ..stride.clone()
+    };
+    let m = model::train_on(&seqs, &[1, 2, 3, 4], &cfg, false).unwrap();
+    assert_eq!(m.manifest.ensemble, 2);
+    assert_eq!(m.manifest.nets.len(), 28);
+    assert_eq!(m.manifest.nets[1].f32_file, "g01_body.m1.f32.gcnn");
+    // member 0 of each role is the single set's network, member 1 another one
+    let (gesticam_host::model::Nets::Full(a), gesticam_host::model::Nets::Full(b)) =
+        (&single.nets, &m.nets)
+    else {
+        panic!("all-feature models expected");
+    };
+    assert_eq!(a.f32[0], b.f32[0]);
+    assert_eq!(a.f32[13], b.f32[26]);
+    assert_ne!(b.f32[0], b.f32[1]);
+    // the ensemble still learns the synthetic gestures and survives the round trip
+    let (c, _) = m.evaluate(&seqs, false).unwrap();
+    let tp: u32 = c.tp.iter().sum();
+    let tags: usize = seqs.iter().map(|s| s.tags.len()).sum();
+    assert!(tp as usize * 2 > tags, "{tp} of {tags} tags found");
+    let dir = tmp("ensemble");
+    m.save(&dir).unwrap();
+    let back = Model::load(&dir).unwrap();
+    for s in &seqs[..3] {
+        assert_eq!(back.run(s, false).unwrap(), m.run(s, false).unwrap());
+        assert_eq!(back.run(s, true).unwrap(), m.run(s, true).unwrap());
+    }
+    // bad layouts name the manifest and what is wrong
+    let mj = dir.join("model.json");
+    let good = std::fs::read_to_string(&mj).unwrap();
+    let j: serde_json::Value = serde_json::from_str(&good).unwrap();
+    let refused = |v: &serde_json::Value, what: &str| {
+        std::fs::write(&mj, v.to_string()).unwrap();
+        let e = format!("{:#}", Model::load(&dir).err().unwrap());
+        assert!(e.contains("model.json") && e.contains(what), "{e}");
+    };
+    for (e, what) in [(0, "ensemble 0"), (9, "ensemble 9"), (3, "whole number")] {
+        let mut v = j.clone();
+        v["ensemble"] = serde_json::json!(e);
+        refused(&v, what);
+    }
+    let mut v = j.clone();
+    let nets = v["nets"].as_array_mut().unwrap();
+    nets.swap(1, 2);
+    refused(&v, "mixes roles");
+    let mut v = j.clone();
+    v["nets"].as_array_mut().unwrap().truncate(0);
+    refused(&v, "whole number");
+    // a version 1 manifest (no ensemble field) is a single set
+    let sdir = tmp("single-v1");
+    single.save(&sdir).unwrap();
+    let sj = sdir.join("model.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&sj).unwrap()).unwrap();
+    v["version"] = serde_json::json!(1);
+    v.as_object_mut().unwrap().remove("ensemble");
+    std::fs::write(&sj, v.to_string()).unwrap();
+    let old = Model::load(&sdir).unwrap();
+    assert_eq!(old.manifest.ensemble, 1);
+    assert_eq!(
+        old.run(&seqs[0], false).unwrap(),
+        single.run(&seqs[0], false).unwrap()
+    );
 }
 
 #[test]

@@ -165,6 +165,61 @@ impl<const I: usize, const H1: usize, const H2: usize> Network<I> for Mlp<I, H1,
     }
 }
 
+/// An ensemble: the mean of its members' outputs, summed in member order and divided by the
+/// member count, so the host and the board agree bit for bit. Independently seeded networks of
+/// one role average away part of their seed-to-seed variance.
+///
+/// Guarantees: [`Mean::new`] refuses an empty member list, so [`Mean::score`] never divides by
+/// zero; with members' outputs in `[0, 1]` the mean lies in `[0, 1]`; a NaN from any member
+/// gives NaN ("no vote").
+#[derive(Clone, Copy, Debug)]
+pub struct Mean<'a, N> {
+    members: &'a [N],
+}
+
+/// [`Mean::new`] was given no members.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct EmptyEnsemble;
+
+impl core::fmt::Display for EmptyEnsemble {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("an ensemble needs at least one network")
+    }
+}
+
+impl core::error::Error for EmptyEnsemble {}
+
+impl<'a, N> Mean<'a, N> {
+    /// The ensemble of `members` (at least one).
+    pub fn new(members: &'a [N]) -> Result<Self, EmptyEnsemble> {
+        if members.is_empty() {
+            return Err(EmptyEnsemble);
+        }
+        Ok(Mean { members })
+    }
+
+    /// Number of members.
+    pub fn len(&self) -> usize {
+        self.members.len()
+    }
+
+    /// Always false: an ensemble has at least one member.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+impl<const I: usize, N: Network<I>> Network<I> for Mean<'_, N> {
+    fn score(&self, x: &[f32; I]) -> f32 {
+        let mut sum = 0.0f32;
+        for m in self.members {
+            sum += m.score(x);
+        }
+        sum / self.members.len() as f32
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -207,5 +262,33 @@ mod tests {
         m2.out.weight[0][0] = 1.0;
         assert!(m2.score(&[f32::NAN, 0.0, 0.0, 0.0]).is_nan());
         assert_eq!(Mlp::<4, 3, 2>::PARAMS, 4 * 3 + 3 + 3 * 2 + 2 + 2 + 1);
+    }
+
+    #[test]
+    fn mean_averages_members_in_order_and_refuses_none() {
+        let empty: [Mlp<4, 3, 2>; 0] = [];
+        assert_eq!(Mean::new(&empty[..]).map(|m| m.len()), Err(EmptyEnsemble));
+        let mut a = Mlp::<4, 3, 2>::ZERO;
+        a.out.bias[0] = 2.0;
+        let mut b = Mlp::<4, 3, 2>::ZERO;
+        b.out.bias[0] = -1.0;
+        let x = [0.3, -0.2, 1.0, 0.0];
+        let members = [a.clone(), b.clone()];
+        let m = Mean::new(&members[..]).unwrap();
+        assert_eq!(m.len(), 2);
+        assert!(!m.is_empty());
+        let expect = (a.score(&x) + b.score(&x)) / 2.0;
+        assert_eq!(Network::score(&m, &x), expect);
+        // one member is that member, bit for bit
+        let one = Mean::new(&members[..1]).unwrap();
+        assert_eq!(Network::score(&one, &x), a.score(&x));
+        // a NaN from any member is no vote
+        let mut c = a.clone();
+        c.l1.weight[0][0] = 1.0;
+        c.l2.weight[0][0] = 1.0;
+        c.out.weight[0][0] = 1.0;
+        let with_nan = [b, c];
+        let n = Mean::new(&with_nan[..]).unwrap();
+        assert!(Network::score(&n, &[f32::NAN, 0.0, 0.0, 0.0]).is_nan());
     }
 }
