@@ -255,7 +255,8 @@ impl TrainConfig {
     /// [`TrainConfig::previous`]), or an ablation of `better`: `no-features` (thesis features),
     /// `with-gate` (the motion gate instead of fixed-rate windows), `no-phase` (no
     /// preparation/retraction networks), `stride` (score every 6th frame only, train on those
-    /// windows), `stride-ensemble3` (`stride` with three seeded network sets averaged),
+    /// windows), `stride-ensemble3` (`stride` with three seeded network sets averaged, 7,000
+    /// negatives per network to keep the training time of one set),
     /// `no-refit` (networks from the fitting subjects only), `no-smoothing` (no score
     /// smoothing, no per-gesture refractory periods); `thesis-unbalanced` (the thesis without
     /// balancing).
@@ -304,6 +305,7 @@ impl TrainConfig {
                 name: name.into(),
                 gate: fixed_rate(6),
                 ensemble: 3,
+                negatives: 7_000,
                 ..b
             },
             "previous" => TrainConfig::previous(),
