@@ -90,10 +90,11 @@ pub struct TrainConfig {
     pub name: String,
     /// Features the networks see (full).
     pub features: FeatureSet,
-    /// Output gate (default: fixed-rate, a pose every 6th frame — lower 0, upper `f32::MAX`,
-    /// idle 6, min interval 6 — in 6 interleaved copies, so a window of 5 poses 6 frames apart
-    /// is scored at every frame ([`dense`]); the `stride` preset scores only every 6th frame,
-    /// the `with-gate` preset uses the motion gate: lower 0.8, upper 4.0, idle 15).
+    /// Output gate (default: fixed-rate, a pose every 9th frame — lower 0, upper `f32::MAX`,
+    /// idle 9, min interval 9 — so a window of 5 poses 9 frames apart is scored every 9th
+    /// frame ([`fixed_rate`]); `round2` used `dense(6)`, 6 interleaved copies of a pose every
+    /// 6th frame, scored at every frame; the `with-gate` preset uses the motion gate: lower
+    /// 0.8, upper 4.0, idle 15).
     pub gate: GateConfig,
     /// Frames before an action point labelled as the gesture's stroke (6).
     pub stroke_before: usize,
@@ -101,7 +102,8 @@ pub struct TrainConfig {
     pub stroke_after: usize,
     /// Train the shared preparation and retraction networks and let them veto (true).
     pub phase_networks: bool,
-    /// Negative samples per network: every hard negative plus random ones up to this (20000).
+    /// Negative samples per network: every hard negative plus random ones up to this (7000;
+    /// 20000 in `round2`).
     pub negatives: usize,
     /// At most this many hard negatives (stroke samples of other gestures) per network, a
     /// random subset (0 = all of them, the default). With dense windows there are six times as
@@ -159,7 +161,7 @@ pub struct TrainConfig {
     /// speeds (1.2 = 20 % faster), tags moved with it (empty: none).
     pub time_warp: Vec<f32>,
     /// Independently seeded networks per role whose outputs are averaged before the decider
-    /// (`gesticam_core::mlp::Mean`) (1: a single set). Member 0 is the network a single-set
+    /// (`gesticam_core::mlp::Mean`) (3; 1 in `round2`: a single set). Member 0 is the network a single-set
     /// model trains; member `m` draws its initialisation and samples from network index
     /// `k + 64·m`. Costs `ensemble` times the training and the per-window inference.
     pub ensemble: usize,
@@ -172,13 +174,28 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The better configuration: all features, fixed-rate windows scored at every frame, phase
-    /// networks, Adam on balanced cross-entropy with early stopping, then refitting on every
-    /// training subject; score smoothing and per-gesture refractory periods chosen on the
-    /// validation subjects.
+    /// The better configuration (issue 5, third round): [`TrainConfig::round2`] with windows
+    /// of 5 poses **9** frames apart (1.2 s) scored every 9th frame, and an **ensemble of 3**
+    /// seeded network sets per role, averaged, each network trained on 7,000 negatives (so
+    /// training takes about as long as one set on 20,000). Chosen on the inner cross-validation
+    /// over p01–p08 (BENCHMARKS.md).
     pub fn better() -> Self {
         TrainConfig {
             name: "better".into(),
+            gate: fixed_rate(9),
+            ensemble: 3,
+            negatives: 7_000,
+            ..TrainConfig::round2()
+        }
+    }
+
+    /// `better` of the second round: all features, fixed-rate windows of 5 poses 6 frames
+    /// apart scored at every frame, one network per role, phase networks, Adam on balanced
+    /// cross-entropy with early stopping, then refitting on every training subject; score
+    /// smoothing and per-gesture refractory periods chosen on the validation subjects.
+    pub fn round2() -> Self {
+        TrainConfig {
+            name: "round2".into(),
             features: FeatureSet::Full,
             gate: dense(6),
             stroke_before: 6,
@@ -247,19 +264,18 @@ impl TrainConfig {
             refit: false,
             smoothing_grid: vec![0.0],
             gesture_refractory_grid: Vec::new(),
-            ..TrainConfig::better()
+            ..TrainConfig::round2()
         }
     }
 
-    /// A named built-in configuration: `better`, `thesis`, `previous` (see
-    /// [`TrainConfig::previous`]), or an ablation of `better`: `no-features` (thesis features),
-    /// `with-gate` (the motion gate instead of fixed-rate windows), `no-phase` (no
-    /// preparation/retraction networks), `stride` (score every 6th frame only, train on those
-    /// windows), `stride-ensemble3` (`stride` with three seeded network sets averaged, 7,000
-    /// negatives per network to keep the training time of one set),
-    /// `no-refit` (networks from the fitting subjects only), `no-smoothing` (no score
-    /// smoothing, no per-gesture refractory periods); `thesis-unbalanced` (the thesis without
-    /// balancing).
+    /// A named built-in configuration: `better`, `round2` (the second round's `better`),
+    /// `thesis`, `previous` (see [`TrainConfig::previous`]), `stride` (`round2` scored every
+    /// 6th frame only, trained on those windows), or an ablation of `better`: `no-features`
+    /// (thesis features), `with-gate` (the motion gate instead of fixed-rate windows),
+    /// `no-phase` (no preparation/retraction networks), `stride-ensemble3` (windows 6 frames
+    /// apart instead of 9), `no-ensemble` (one network set on 20,000 negatives), `no-refit`
+    /// (networks from the fitting subjects only), `no-smoothing` (no score smoothing, no
+    /// per-gesture refractory periods); `thesis-unbalanced` (the thesis without balancing).
     pub fn named(name: &str) -> Result<Self> {
         let b = TrainConfig::better();
         Ok(match name {
@@ -285,9 +301,16 @@ impl TrainConfig {
                 phase_networks: false,
                 ..b
             },
+            "round2" => TrainConfig::round2(),
             "stride" => TrainConfig {
                 name: name.into(),
                 gate: fixed_rate(6),
+                ..TrainConfig::round2()
+            },
+            "no-ensemble" => TrainConfig {
+                name: name.into(),
+                ensemble: 1,
+                negatives: 20_000,
                 ..b
             },
             "no-refit" => TrainConfig {
@@ -304,13 +327,11 @@ impl TrainConfig {
             "stride-ensemble3" => TrainConfig {
                 name: name.into(),
                 gate: fixed_rate(6),
-                ensemble: 3,
-                negatives: 7_000,
                 ..b
             },
             "previous" => TrainConfig::previous(),
             other => bail!(
-                "unknown configuration {other:?} (better, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-refit, no-smoothing)"
+                "unknown configuration {other:?} (better, round2, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing)"
             ),
         })
     }
@@ -1303,5 +1324,13 @@ mod tests {
         assert!(TrainConfig::named("nope").is_err());
         assert!(!TrainConfig::named("no-phase").unwrap().phase_networks);
         assert!(TrainConfig::named("thesis").unwrap().oversample_positives);
+        // better is round2 with 9-frame windows and three averaged sets; the historical
+        // presets keep one set
+        let b = TrainConfig::named("better").unwrap();
+        assert_eq!((b.ensemble, b.negatives, b.gate.idle_frames), (3, 7000, 9));
+        for n in ["round2", "previous", "thesis", "stride", "no-ensemble"] {
+            assert_eq!(TrainConfig::named(n).unwrap().ensemble, 1, "{n}");
+        }
+        assert_eq!(TrainConfig::from_toml("seed = 6").unwrap().ensemble, 3);
     }
 }

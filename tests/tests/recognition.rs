@@ -60,7 +60,7 @@ fn quick_config() -> TrainConfig {
             patience: 4,
             weight_decay: 1e-4,
         },
-        ..TrainConfig::better()
+        ..TrainConfig::round2()
     }
 }
 
@@ -340,7 +340,7 @@ fn msrc12_unseen_subject() {
     let seqs = features::load_msrc12(&dir, &[1, 2, 3, 4, 5]).unwrap();
     let cfg = TrainConfig {
         negatives: 6000,
-        ..TrainConfig::better()
+        ..TrainConfig::round2()
     };
     let m = model::train_on(&seqs, &[1, 2, 3, 4], &cfg, false).unwrap();
     let test: Vec<Sequence> = seqs.into_iter().filter(|s| s.subject == 5).collect();
