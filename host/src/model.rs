@@ -3,7 +3,8 @@
 //! running it causally, frame by frame, through `gesticam_core::gestures::Recognizer`.
 //!
 //! On disk a model is a folder: `model.json` (the [`Manifest`]), one `<role>.f32.gcnn` and one
-//! `<role>.q15.gcnn` blob per network (written and read only by `gesticam_core::mlp::blob`),
+//! `<role>.q15.gcnn` blob per network (`<role>.m<k>.…` for member `k` of an ensemble; written
+//! and read only by `gesticam_core::mlp::blob`),
 //! and `loss.png`. Loading checks the manifest's format version, window and layer sizes, and
 //! each blob's shape, naming the file in every error.
 
