@@ -25,7 +25,8 @@ pub struct TrainArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// A built-in configuration instead: better, thesis, thesis-unbalanced, previous, with-gate,
-    /// no-features, no-phase, stride, no-refit, no-smoothing.
+    /// no-features, no-phase, round2, stride, stride-ensemble3, no-ensemble, no-refit,
+    /// no-smoothing.
     #[arg(long, conflicts_with = "config")]
     pub preset: Option<String>,
     /// The model folder to write.
@@ -515,6 +516,13 @@ pub fn trained_vectors(a: &TrainedVectorsArgs) -> Result<()> {
             a.model.display()
         );
     };
+    if model.manifest.ensemble != 1 {
+        bail!(
+            "{}: an ensemble of {} (the board vectors hold one network per role)",
+            a.model.display(),
+            model.manifest.ensemble
+        );
+    }
     let subjects = parse_subjects(&a.subjects)?;
     let mut seqs = load(&a.msrc12, &subjects)?;
     seqs.truncate(a.sequences);
