@@ -968,7 +968,7 @@ mod tests {
 
     /// The fast path gives exactly what the general update gives, on plausible and on garbage
     /// states.
-    fn fast_paths_equal_general<const K: usize, const C: usize, const M: usize>(seed: u64) {
+    fn fast_path_equals_general<const K: usize, const C: usize, const M: usize>(seed: u64) {
         use rand_core::{Rng, SeedableRng};
         let mut rng = rand_pcg::Pcg32::seed_from_u64(seed);
         let lut = chi2_cdf_lut(C);
@@ -1022,9 +1022,9 @@ mod tests {
 
     #[test]
     fn fast_path_is_the_general_update() {
-        fast_paths_equal_general::<2, 1, 3>(11);
-        fast_paths_equal_general::<5, 3, 5>(12);
-        fast_paths_equal_general::<3, 3, 5>(13);
-        fast_paths_equal_general::<1, 1, 3>(14);
+        fast_path_equals_general::<2, 1, 3>(11);
+        fast_path_equals_general::<5, 3, 5>(12);
+        fast_path_equals_general::<3, 3, 5>(13);
+        fast_path_equals_general::<1, 1, 3>(14);
     }
 }

@@ -203,9 +203,11 @@ pub struct Decider<const G: usize> {
     pending: Option<(u32, u8, f32)>,
     /// Smoothed gesture scores, then preparation and retraction; `None` after a gap.
     smoothed: Option<([f32; G], f32, f32)>,
+    /// `cfg.smoothing` made usable once: clamped to `[0, 0.99]`, NaN or infinite = 0 (off).
+    smoothing: f32,
 }
 
-fn finite_or_zero(x: f32) -> f32 {
+fn nan_to_zero(x: f32) -> f32 {
     if x.is_nan() { 0.0 } else { x }
 }
 
@@ -220,6 +222,11 @@ impl<const G: usize> Decider<G> {
             frame: 0,
             pending: None,
             smoothed: None,
+            smoothing: if cfg.smoothing.is_finite() {
+                cfg.smoothing.clamp(0.0, 0.99)
+            } else {
+                0.0
+            },
         }
     }
     /// The configuration.
@@ -267,12 +274,8 @@ impl<const G: usize> Decider<G> {
             self.smoothed = None;
             return None;
         };
-        let a = if self.cfg.smoothing.is_finite() {
-            self.cfg.smoothing.clamp(0.0, 0.99)
-        } else {
-            0.0
-        };
-        let mix = |old: f32, new: f32| a * old + (1.0 - a) * finite_or_zero(new);
+        let a = self.smoothing;
+        let mix = |old: f32, new: f32| a * old + (1.0 - a) * nan_to_zero(new);
         let next = match self.smoothed {
             Some((s, p, r)) => (
                 core::array::from_fn(|g| mix(s[g], raw[g])),
@@ -280,16 +283,16 @@ impl<const G: usize> Decider<G> {
                 mix(r, retr),
             ),
             None => (
-                core::array::from_fn(|g| finite_or_zero(raw[g])),
-                finite_or_zero(prep),
-                finite_or_zero(retr),
+                core::array::from_fn(|g| nan_to_zero(raw[g])),
+                nan_to_zero(prep),
+                nan_to_zero(retr),
             ),
         };
         self.smoothed = Some(next);
         let (scores, prep, retr) = (&next.0, next.1, next.2);
         let mut best: Option<(usize, f32)> = None;
         for (g, &s) in scores.iter().enumerate() {
-            let s = finite_or_zero(s);
+            let s = nan_to_zero(s);
             if s < self.cfg.threshold.get(g).copied().unwrap_or(1.0)
                 && let Some(a) = self.armed.get_mut(g)
             {
@@ -300,7 +303,7 @@ impl<const G: usize> Decider<G> {
             }
         }
         let (g, s) = best?;
-        if self.cfg.use_phase && finite_or_zero(prep).max(finite_or_zero(retr)) >= s {
+        if self.cfg.use_phase && nan_to_zero(prep).max(nan_to_zero(retr)) >= s {
             return None;
         }
         let thr = self.cfg.threshold.get(g).copied().unwrap_or(1.0);
@@ -473,7 +476,7 @@ where
         let mut right = [0.0f32; G];
         let (mut prep, mut retr) = (0.0f32, 0.0f32);
         for (r, &o) in self.roles.iter().zip(&self.outputs) {
-            let o = finite_or_zero(o);
+            let o = nan_to_zero(o);
             match *r {
                 Role::Gesture { gesture, hand } => {
                     let g = usize::from(gesture);

@@ -338,7 +338,12 @@ impl TrainConfig {
 
     /// Reads a TOML configuration; missing fields take the [`TrainConfig::better`] defaults.
     pub fn from_toml(text: &str) -> Result<Self> {
-        Ok(toml::from_str(text)?)
+        let c: TrainConfig = toml::from_str(text)?;
+        let max = crate::model::MAX_ENSEMBLE;
+        if !(1..=max).contains(&c.ensemble) {
+            bail!("ensemble {}: expected 1 to {max} network sets", c.ensemble);
+        }
+        Ok(c)
     }
 }
 
@@ -1332,5 +1337,9 @@ mod tests {
             assert_eq!(TrainConfig::named(n).unwrap().ensemble, 1, "{n}");
         }
         assert_eq!(TrainConfig::from_toml("seed = 6").unwrap().ensemble, 3);
+        for bad in ["ensemble = 0", "ensemble = 9"] {
+            let e = TrainConfig::from_toml(bad).unwrap_err().to_string();
+            assert!(e.contains("ensemble"), "{bad}: {e}");
+        }
     }
 }
