@@ -5,6 +5,7 @@ use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m::peripheral::{SCB, SYST, syst::SystClkSource};
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::hprintln;
+use gesticam_core::vectors::recog::{BoardNet, BoardNetQ, MAX_NETWORKS};
 use gesticam_core::vectors::{WORK_U8, WORK_U16, WORK_U32, Work};
 use gesticam_firmware_sim::{ClockUnit, EXIT_FAULT, EXIT_PANIC, run};
 
@@ -74,11 +75,13 @@ fn main() -> ! {
     // SAFETY: the runner loads the vector file into this RAM window, which memory.x keeps out
     // of the program's RAM; nothing writes it.
     let bytes = unsafe { core::slice::from_raw_parts(VECTORS_ADDR as *const u8, VECTORS_MAX) };
-    let (Some(scratch), Some(w8), Some(w16), Some(w32)) = (
+    let (Some(scratch), Some(w8), Some(w16), Some(w32), Some(nets), Some(nets_q)) = (
         cortex_m::singleton!(: [u8; SCRATCH] = [0; SCRATCH]),
         cortex_m::singleton!(: [u8; WORK_U8] = [0; WORK_U8]),
         cortex_m::singleton!(: [u16; WORK_U16] = [0; WORK_U16]),
         cortex_m::singleton!(: [u32; WORK_U32] = [0; WORK_U32]),
+        cortex_m::singleton!(: [BoardNet; MAX_NETWORKS] = [const { BoardNet::ZERO }; MAX_NETWORKS]),
+        cortex_m::singleton!(: [BoardNetQ; MAX_NETWORKS] = [const { BoardNetQ::ZERO }; MAX_NETWORKS]),
     ) else {
         exit(EXIT_PANIC)
     };
@@ -86,6 +89,8 @@ fn main() -> ! {
         u8s: w8,
         u16s: w16,
         u32s: w32,
+        nets,
+        nets_q,
     };
     let code = run(
         bytes,

@@ -28,10 +28,20 @@ fn main() {
     let mut a = vec![0u8; gesticam_core::vectors::WORK_U8];
     let mut b = vec![0u16; gesticam_core::vectors::WORK_U16];
     let mut c = vec![0u32; gesticam_core::vectors::WORK_U32];
+    let mut nets = vec![
+        gesticam_core::vectors::recog::BoardNet::ZERO;
+        gesticam_core::vectors::recog::MAX_NETWORKS
+    ];
+    let mut nets_q = vec![
+        gesticam_core::vectors::recog::BoardNetQ::ZERO;
+        gesticam_core::vectors::recog::MAX_NETWORKS
+    ];
     let mut work = gesticam_core::vectors::Work {
         u8s: &mut a,
         u16s: &mut b,
         u32s: &mut c,
+        nets: &mut nets,
+        nets_q: &mut nets_q,
     };
     let t0 = std::time::Instant::now();
     let code = run(

@@ -409,12 +409,8 @@ fn main() -> Result<()> {
                 let f = VectorFile::parse(&bytes)
                     .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
                 let mut scratch = vec![0u8; 1 << 20];
-                let (mut a, mut b, mut c) = gesticam_host::vectors::work_buffers();
-                let mut work = gesticam_core::vectors::Work {
-                    u8s: &mut a,
-                    u16s: &mut b,
-                    u32s: &mut c,
-                };
+                let mut buffers = gesticam_host::vectors::WorkBuffers::default();
+                let mut work = buffers.work();
                 let t0 = Instant::now();
                 let (n, same) = check_all(
                     &f,

@@ -516,11 +516,14 @@ pub fn trained_vectors(a: &TrainedVectorsArgs) -> Result<()> {
             a.model.display()
         );
     };
-    if model.manifest.ensemble != 1 {
+    let ensemble = model.manifest.ensemble.max(1);
+    if ensemble > recog::MAX_ENSEMBLE || model.manifest.nets.len() > recog::MAX_NETWORKS {
         bail!(
-            "{}: an ensemble of {} (the board vectors hold one network per role)",
+            "{}: {} networks in ensembles of {ensemble}; the board vectors hold at most {} networks, {} per role",
             a.model.display(),
-            model.manifest.ensemble
+            model.manifest.nets.len(),
+            recog::MAX_NETWORKS,
+            recog::MAX_ENSEMBLE
         );
     }
     let subjects = parse_subjects(&a.subjects)?;
@@ -535,6 +538,7 @@ pub fn trained_vectors(a: &TrainedVectorsArgs) -> Result<()> {
             inv_std: core::array::from_fn(|k| m.norm_inv_std[k]),
         },
         decider: m.decider()?,
+        ensemble: ensemble as u8,
     };
     let mut windows = windows_of::<FULL, I_FULL>(&model, &seqs)?;
     let step = (windows.len() / a.windows.max(1)).max(1);

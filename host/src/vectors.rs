@@ -28,20 +28,49 @@ use std::f32::consts::PI;
 /// Seed of every generated input.
 pub const SEED: u64 = 0x6765_7374_6963_616d; // "gesticam"
 
-/// Scratch size for one vector's input or output.
+/// Scratch size for one vector's output.
 const SCRATCH: usize = 1 << 20;
+/// Largest input of one vector: a recogniser with 42 f32 networks (1.2 MB) and its frames
+/// fits; the board reads inputs in place from its 16 MB vector window.
+const INPUT_SCRATCH: usize = 4 << 20;
 
 fn uniform(rng: &mut Pcg32, lo: f32, hi: f32) -> f32 {
     lo + (hi - lo) * ((rng.next_u32() >> 8) as f32 / 16_777_216.0)
 }
 
-/// Working memory of the sizes every vector group fits in.
-pub fn work_buffers() -> (Vec<u8>, Vec<u16>, Vec<u32>) {
-    (
-        vec![0; vectors::WORK_U8],
-        vec![0; vectors::WORK_U16],
-        vec![0; vectors::WORK_U32],
-    )
+/// Owned working memory of the sizes every vector group fits in ([`WorkBuffers::work`] lends
+/// it to [`vectors::compute`] and [`vectors::check_all`]).
+pub struct WorkBuffers {
+    u8s: Vec<u8>,
+    u16s: Vec<u16>,
+    u32s: Vec<u32>,
+    nets: Vec<recog::BoardNet>,
+    nets_q: Vec<recog::BoardNetQ>,
+}
+
+impl Default for WorkBuffers {
+    fn default() -> Self {
+        WorkBuffers {
+            u8s: vec![0; vectors::WORK_U8],
+            u16s: vec![0; vectors::WORK_U16],
+            u32s: vec![0; vectors::WORK_U32],
+            nets: vec![recog::BoardNet::ZERO; recog::MAX_NETWORKS],
+            nets_q: vec![recog::BoardNetQ::ZERO; recog::MAX_NETWORKS],
+        }
+    }
+}
+
+impl WorkBuffers {
+    /// The buffers as the core's [`Work`].
+    pub fn work(&mut self) -> Work<'_> {
+        Work {
+            u8s: &mut self.u8s,
+            u16s: &mut self.u16s,
+            u32s: &mut self.u32s,
+            nets: &mut self.nets,
+            nets_q: &mut self.nets_q,
+        }
+    }
 }
 
 /// A synthetic skin model: P(skin) falls off with the chroma distance from the scene's skin.
@@ -59,6 +88,7 @@ pub fn synthetic_skin_model() -> SkinModel {
 /// Collects records and writes the file.
 struct Builder {
     records: Vec<(u16, Vec<u8>, Vec<u8>)>,
+    work: WorkBuffers,
 }
 
 impl Builder {
@@ -67,25 +97,21 @@ impl Builder {
         group: Group,
         encode: impl FnOnce(&mut Writer<'_>) -> Result<(), VectorError>,
     ) -> Result<(), VectorError> {
-        let mut inb = vec![0u8; SCRATCH];
+        let mut inb = vec![0u8; INPUT_SCRATCH];
         let mut w = Writer::new(&mut inb);
         encode(&mut w)?;
         let n = w.len();
         inb.truncate(n);
         let mut out = vec![0u8; SCRATCH];
-        let (mut a, mut b, mut c) = work_buffers();
-        let mut work = Work {
-            u8s: &mut a,
-            u16s: &mut b,
-            u32s: &mut c,
-        };
-        let m = vectors::compute(group.id(), &inb, &mut out, &mut work).inspect_err(|e| {
-            eprintln!(
-                "vector {} of group {} failed: {e}",
-                self.records.len(),
-                group.name()
-            )
-        })?;
+        let m = vectors::compute(group.id(), &inb, &mut out, &mut self.work.work()).inspect_err(
+            |e| {
+                eprintln!(
+                    "vector {} of group {} failed: {e}",
+                    self.records.len(),
+                    group.name()
+                )
+            },
+        )?;
         out.truncate(m.bytes);
         self.records.push((group.id(), inb, out));
         Ok(())
@@ -148,6 +174,7 @@ pub fn generate() -> Result<Vec<u8>, VectorError> {
     let mut rng = Pcg32::seed_from_u64(SEED);
     let mut b = Builder {
         records: Vec::new(),
+        work: WorkBuffers::default(),
     };
 
     for (k, rv, t) in camera_cases() {
@@ -396,6 +423,7 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
                 }),
                 smoothing: if fixed { 0.0 } else { 0.5 },
             },
+            ensemble: 1,
         };
         let nb: Vec<(Role, &[u8])> = roles
             .iter()
@@ -420,6 +448,7 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
             gesture_refractory_frames: [0; recog::GESTURES],
             smoothing: 0.0,
         },
+        ensemble: 1,
     };
     let bad_role = [(
         Role::Gesture {
@@ -430,6 +459,51 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
     )];
     b.add(Group::Gestures, |w| {
         recog::encode_gestures(w, &settings, &bad_role, &frames[..10])
+    })?;
+    // ensembles of two (each role the mean of two networks), in both formats
+    let g0 = Role::Gesture {
+        gesture: 0,
+        hand: Hand::Body,
+    };
+    let g4 = Role::Gesture {
+        gesture: 4,
+        hand: Hand::Left,
+    };
+    for fixed in [false, true] {
+        let pick = |k: usize| -> &[u8] { if fixed { &blobs[k].1 } else { &blobs[k].0 } };
+        let pairs = [(g0, pick(0)), (g0, pick(1)), (g4, pick(2)), (g4, pick(0))];
+        let s = recog::RecogSettings {
+            fixed,
+            ensemble: 2,
+            gate: GateConfig {
+                lower: 0.3,
+                upper: 6.0,
+                idle_frames: 10,
+                min_interval_frames: 1,
+                interleave: 1,
+            },
+            ..settings
+        };
+        b.add(Group::Gestures, |w| {
+            recog::encode_gestures(w, &s, &pairs, &frames)
+        })?;
+    }
+    // refused ensembles: three networks in ensembles of two; a pair naming two roles
+    let s2 = recog::RecogSettings {
+        ensemble: 2,
+        ..settings
+    };
+    let odd = [
+        (g0, &blobs[0].0[..]),
+        (g0, &blobs[1].0[..]),
+        (g4, &blobs[2].0[..]),
+    ];
+    b.add(Group::Gestures, |w| {
+        recog::encode_gestures(w, &s2, &odd, &frames[..10])
+    })?;
+    let mixed = [(g0, &blobs[0].0[..]), (g4, &blobs[1].0[..])];
+    b.add(Group::Gestures, |w| {
+        recog::encode_gestures(w, &s2, &mixed, &frames[..10])
     })
 }
 
@@ -446,6 +520,7 @@ pub fn generate_trained(
 ) -> Result<Vec<u8>, VectorError> {
     let mut b = Builder {
         records: Vec::new(),
+        work: WorkBuffers::default(),
     };
     let mut blobs = Vec::new();
     let mut buf = vec![0u8; 1 << 16];

@@ -3,7 +3,7 @@
 
 use gesticam_core::camera::StereoRig;
 use gesticam_core::skin::SkinModel;
-use gesticam_core::vectors::{Group, VectorFile, Work, compute};
+use gesticam_core::vectors::{Group, VectorFile, compute};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use std::path::Path;
@@ -12,8 +12,8 @@ thread_local! {
     static VECTORS: Vec<u8> = std::fs::read(gesticam_tests::vectors_dir().join("core.gcv")).unwrap();
 }
 
-fn work() -> (Vec<u8>, Vec<u16>, Vec<u32>) {
-    gesticam_host::vectors::work_buffers()
+fn work() -> gesticam_host::vectors::WorkBuffers {
+    gesticam_host::vectors::WorkBuffers::default()
 }
 
 proptest! {
@@ -35,8 +35,8 @@ proptest! {
         group in prop::sample::select(Group::ALL.to_vec()),
         bytes in prop::collection::vec(any::<u8>(), 0..2000),
     ) {
-        let (mut a, mut b, mut c) = work();
-        let mut w = Work { u8s: &mut a, u16s: &mut b, u32s: &mut c };
+        let mut buffers = work();
+        let mut w = buffers.work();
         let mut out = vec![0u8; 1 << 16];
         let _ = compute(group.id(), &bytes, &mut out, &mut w);
     }

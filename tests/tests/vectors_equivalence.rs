@@ -18,12 +18,8 @@ fn corrupted() -> Vec<u8> {
 
 fn host_run(bytes: &[u8]) -> (u32, String) {
     let mut scratch = vec![0u8; 1 << 20];
-    let (mut a, mut b, mut c) = gesticam_host::vectors::work_buffers();
-    let mut work = gesticam_core::vectors::Work {
-        u8s: &mut a,
-        u16s: &mut b,
-        u32s: &mut c,
-    };
+    let mut buffers = gesticam_host::vectors::WorkBuffers::default();
+    let mut work = buffers.work();
     let mut text = String::new();
     let code = run(
         bytes,

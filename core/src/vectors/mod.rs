@@ -54,6 +54,8 @@ pub enum VectorError {
     OutputFull,
     /// A group id this build does not know.
     UnknownGroup(u16),
+    /// The caller-lent [`Work`] is smaller than the vector needs.
+    WorkTooSmall,
 }
 
 impl fmt::Display for VectorError {
@@ -65,6 +67,7 @@ impl fmt::Display for VectorError {
             VectorError::BadInput => write!(f, "vector input is malformed"),
             VectorError::OutputFull => write!(f, "vector output buffer too small"),
             VectorError::UnknownGroup(g) => write!(f, "unknown vector group {g}"),
+            VectorError::WorkTooSmall => write!(f, "working memory too small for this vector"),
         }
     }
 }
@@ -162,8 +165,8 @@ impl Group {
 }
 
 /// Caller-lent working memory for the groups that need frame-sized state (the board passes
-/// statics, the host vectors). [`WORK_U8`], [`WORK_U16`] and [`WORK_U32`] values suffice for
-/// every group in this file.
+/// statics, the host vectors). [`WORK_U8`], [`WORK_U16`] and [`WORK_U32`] values and
+/// [`recog::MAX_NETWORKS`] networks of each format suffice for every group in this file.
 #[derive(Debug)]
 pub struct Work<'a> {
     /// Bytes (masks, probability images).
@@ -172,6 +175,10 @@ pub struct Work<'a> {
     pub u16s: &'a mut [u16],
     /// u32 values (labelling scratch).
     pub u32s: &'a mut [u32],
+    /// f32 networks of a `gestures` vector (28 KB each).
+    pub nets: &'a mut [recog::BoardNet],
+    /// int16 networks of a `gestures` vector (14 KB each).
+    pub nets_q: &'a mut [recog::BoardNetQ],
 }
 
 /// Bytes of [`Work::u8s`] every group fits in.
@@ -213,7 +220,7 @@ pub fn compute(
         Group::Frontend => frontend::compute_frontend(&mut r, &mut w, work)?,
         Group::MlpF32 => recog::compute_f32(&mut r, &mut w)?,
         Group::MlpInt16 => recog::compute_q15(&mut r, &mut w)?,
-        Group::Gestures => recog::compute_gestures(&mut r, &mut w)?,
+        Group::Gestures => recog::compute_gestures(&mut r, &mut w, work)?,
     };
     if !r.is_empty() {
         return Err(VectorError::BadInput);
@@ -545,7 +552,7 @@ mod tests {
         assert!(!f.is_empty());
         let mut scratch = std::vec![0u8; 1 << 20];
         let mut groups = 0;
-        let (mut a, mut b, mut c) = test_work();
+        let (mut a, mut b, mut c, mut d, mut e) = test_work();
         let (n, same) = check_all(
             &f,
             &mut scratch,
@@ -553,6 +560,8 @@ mod tests {
                 u8s: &mut a,
                 u16s: &mut b,
                 u32s: &mut c,
+                nets: &mut d,
+                nets_q: &mut e,
             },
             || 0,
             |r| {
@@ -593,6 +602,47 @@ mod tests {
     }
 
     #[test]
+    fn gesture_vectors_average_ensembles_and_refuse_bad_groups() {
+        let f = VectorFile::parse(FILE).unwrap();
+        let recs: std::vec::Vec<_> = f
+            .records()
+            .filter(|r| r.group == Group::Gestures.id())
+            .collect();
+        let status: std::vec::Vec<u8> = recs.iter().map(|r| r.expected[0]).collect();
+        // single networks f32 and int16, a bad role, ensembles of two f32 and int16, then an
+        // odd count and a pair naming two roles
+        assert_eq!(
+            status,
+            [
+                0,
+                0,
+                recog::STATUS_RECOGNIZER,
+                0,
+                0,
+                recog::STATUS_ENSEMBLE,
+                recog::STATUS_ENSEMBLE
+            ]
+        );
+        // frames of (event, decision, outputs): single networks n0, n1, n2 and the ensembles
+        // (n0, n1), (n2, n0) see the same poses through the same gate
+        let single = recs[0].expected[1..].chunks_exact(2 + 3 * 4);
+        let pairs = recs[3].expected[1..].chunks_exact(2 + 2 * 4);
+        assert_eq!(single.len(), pairs.len());
+        let f32_at = |b: &[u8], k: usize| {
+            f32::from_le_bytes([b[2 + 4 * k], b[3 + 4 * k], b[4 + 4 * k], b[5 + 4 * k]])
+        };
+        let mut scored = 0;
+        for (s, p) in single.zip(pairs) {
+            assert_eq!(s[1], p[1], "same gate decisions");
+            let (o0, o1, o2) = (f32_at(s, 0), f32_at(s, 1), f32_at(s, 2));
+            assert_eq!(f32_at(p, 0).to_bits(), ((0.0 + o0 + o1) / 2.0).to_bits());
+            assert_eq!(f32_at(p, 1).to_bits(), ((0.0 + o2 + o0) / 2.0).to_bits());
+            scored += usize::from(o0 != 0.0);
+        }
+        assert!(scored > 50, "{scored} frames scored");
+    }
+
+    #[test]
     fn corrupted_files_are_refused_or_detected() {
         assert_eq!(
             VectorFile::parse(b"nope").unwrap_err(),
@@ -611,32 +661,46 @@ mod tests {
         v[last] ^= 1;
         let f = VectorFile::parse(&v).unwrap();
         let mut scratch = std::vec![0u8; 1 << 20];
-        let (mut a, mut b, mut c) = test_work();
+        let (mut a, mut b, mut c, mut d, mut e) = test_work();
         let mut work = Work {
             u8s: &mut a,
             u16s: &mut b,
             u32s: &mut c,
+            nets: &mut d,
+            nets_q: &mut e,
         };
         let (n, same) = check_all(&f, &mut scratch, &mut work, || 0, |_| {});
         assert_eq!(same + 1, n);
     }
 
-    fn test_work() -> (std::vec::Vec<u8>, std::vec::Vec<u16>, std::vec::Vec<u32>) {
+    type TestWork = (
+        std::vec::Vec<u8>,
+        std::vec::Vec<u16>,
+        std::vec::Vec<u32>,
+        std::vec::Vec<recog::BoardNet>,
+        std::vec::Vec<recog::BoardNetQ>,
+    );
+
+    fn test_work() -> TestWork {
         (
             std::vec![0; WORK_U8],
             std::vec![0; WORK_U16],
             std::vec![0; WORK_U32],
+            std::vec![recog::BoardNet::ZERO; recog::MAX_NETWORKS],
+            std::vec![recog::BoardNetQ::ZERO; recog::MAX_NETWORKS],
         )
     }
 
     #[test]
     fn compute_survives_garbage() {
         let mut out = std::vec![0u8; 1 << 16];
-        let (mut a, mut b, mut c) = test_work();
+        let (mut a, mut b, mut c, mut d, mut e) = test_work();
         let mut work = Work {
             u8s: &mut a,
             u16s: &mut b,
             u32s: &mut c,
+            nets: &mut d,
+            nets_q: &mut e,
         };
         for g in Group::ALL {
             for len in [0usize, 1, 7, 64, 300, 5000] {

@@ -12,17 +12,19 @@
 //!   1 int16), gate (lower, upper f32; idle, min interval, interleave u32), standardisation (`FEATURES`
 //!   means, `FEATURES` reciprocal deviations), decider (`GESTURES` thresholds f32, refractory
 //!   u32, delay u32, use-phase u8, `GESTURES` hand-rule bytes, `GESTURES` per-gesture refractory
-//!   u32, smoothing f32), `m` u32 networks each `(role kind u8,
-//!   gesture u8, hand u8, blob)`, `t` u32 frames each `present u8` then (if 1) `FEATURES` f32.
+//!   u32, smoothing f32), the ensemble size `e` (u8, 1 to [`MAX_ENSEMBLE`]), `m` u32 networks
+//!   each `(role kind u8, gesture u8, hand u8, blob)` — role-major: each run of `e` consecutive
+//!   networks is one role's ensemble ([`crate::mlp::Mean`]) and must name one role — then `t`
+//!   u32 frames each `present u8` then (if 1) `FEATURES` f32.
 //!   Output: a status byte, then per frame the event byte (0 none, else gesture + 1), the gate
-//!   decision byte and the `m` raw network outputs (f32).
+//!   decision byte and the `m / e` role outputs (f32; each the mean of its ensemble).
 
 use super::{Reader, VectorError, Writer};
 use crate::gate::{Decision, GateConfig};
 use crate::gestures::{DeciderConfig, Hand, HandRule, PoseNorm, Recognizer, Role};
-use crate::mlp::Mlp;
 use crate::mlp::blob::{self, BlobError};
 use crate::mlp::fixed::MlpQ15;
+use crate::mlp::{Mean, Mlp, Network};
 
 /// Pose features of the board configuration.
 pub const FEATURES: usize = 37;
@@ -32,8 +34,13 @@ pub const WINDOW: usize = 5;
 pub const INPUT: usize = FEATURES * WINDOW;
 /// Gestures.
 pub const GESTURES: usize = 12;
-/// Most networks in one recogniser vector.
+/// Most roles (ensembles) in one recogniser vector.
 pub const MAX_NETS: usize = 16;
+/// Most networks per role.
+pub const MAX_ENSEMBLE: usize = 8;
+/// Most networks in one recogniser vector (roles × ensemble): the 42 of a 3-member ensemble
+/// over 14 roles, with room to spare.
+pub const MAX_NETWORKS: usize = 48;
 /// The board's f32 network.
 pub type BoardNet = Mlp<INPUT, 25, 90>;
 /// The board's int16 network.
@@ -55,6 +62,9 @@ pub fn blob_error_code(e: &BlobError) -> u8 {
 
 /// Status byte of a recogniser that cannot be built.
 pub const STATUS_RECOGNIZER: u8 = 20;
+/// Status byte of networks that do not form ensembles: their count is not a multiple of the
+/// ensemble size, or one run of `e` networks names more than one role.
+pub const STATUS_ENSEMBLE: u8 = 21;
 
 /// Encodes a blob field.
 pub fn encode_blob(w: &mut Writer<'_>, blob: &[u8]) -> Result<(), VectorError> {
@@ -100,6 +110,8 @@ pub struct RecogSettings {
     pub norm: PoseNorm<FEATURES>,
     /// Decider.
     pub decider: DeciderConfig<GESTURES>,
+    /// Networks per role, averaged (1: one network per role).
+    pub ensemble: u8,
 }
 
 fn role_bytes(r: &Role) -> [u8; 3] {
@@ -115,7 +127,8 @@ fn role_bytes(r: &Role) -> [u8; 3] {
     }
 }
 
-/// Encodes a `gestures` input: settings, networks `(role, blob)` and frames.
+/// Encodes a `gestures` input: settings, networks `(role, blob)` (role-major, `s.ensemble`
+/// per role) and frames.
 pub fn encode_gestures(
     w: &mut Writer<'_>,
     s: &RecogSettings,
@@ -143,6 +156,7 @@ pub fn encode_gestures(
         w.u32(f)?;
     }
     w.f32s(&[s.decider.smoothing])?;
+    w.u8(s.ensemble)?;
     w.u32(nets.len() as u32)?;
     for (r, b) in nets {
         w.bytes(&role_bytes(r))?;
@@ -225,9 +239,35 @@ fn decision_code(d: Decision) -> u8 {
 
 struct Parsed<'a> {
     settings: RecogSettings,
-    roles: [Role; MAX_NETS],
-    blobs: [&'a [u8]; MAX_NETS],
+    /// The role of every network (role-major).
+    roles: [Role; MAX_NETWORKS],
+    blobs: [&'a [u8]; MAX_NETWORKS],
+    /// Networks.
     count: usize,
+}
+
+impl Parsed<'_> {
+    fn ensemble(&self) -> usize {
+        usize::from(self.settings.ensemble).max(1)
+    }
+
+    /// One role per ensemble, or `None` when the networks do not form ensembles.
+    fn group_roles(&self) -> Option<([Role; MAX_NETS], usize)> {
+        let e = self.ensemble();
+        let roles = self.roles.get(..self.count)?;
+        if roles.len() % e != 0 || roles.len() / e > MAX_NETS {
+            return None;
+        }
+        let mut out = [Role::Preparation; MAX_NETS];
+        for (o, g) in out.iter_mut().zip(roles.chunks_exact(e)) {
+            let first = g.first()?;
+            if g.iter().any(|r| r != first) {
+                return None;
+            }
+            *o = *first;
+        }
+        Some((out, roles.len() / e))
+    }
 }
 
 fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
@@ -261,12 +301,16 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
         *x = r.u32()?;
     }
     let [smoothing] = r.f32s::<1>()?;
-    let count = r.u32()? as usize;
-    if count > MAX_NETS {
+    let ensemble = r.u8()?;
+    if ensemble == 0 || usize::from(ensemble) > MAX_ENSEMBLE {
         return Err(VectorError::BadInput);
     }
-    let mut roles = [Role::Preparation; MAX_NETS];
-    let mut blobs: [&[u8]; MAX_NETS] = [&[]; MAX_NETS];
+    let count = r.u32()? as usize;
+    if count > MAX_NETWORKS {
+        return Err(VectorError::BadInput);
+    }
+    let mut roles = [Role::Preparation; MAX_NETWORKS];
+    let mut blobs: [&[u8]; MAX_NETWORKS] = [&[]; MAX_NETWORKS];
     for k in 0..count {
         let [kind, gesture, hand] = [r.u8()?, r.u8()?, r.u8()?];
         let hand = match hand {
@@ -300,6 +344,7 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
                 gesture_refractory_frames,
                 smoothing,
             },
+            ensemble,
         },
         roles,
         blobs,
@@ -307,24 +352,39 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
     })
 }
 
-fn run_frames<Net: crate::mlp::Network<INPUT>>(
+fn run_frames<Net: Network<INPUT>>(
     p: &Parsed<'_>,
     nets: &[Net],
     r: &mut Reader<'_>,
     w: &mut Writer<'_>,
 ) -> Result<(), VectorError> {
     let s = &p.settings;
-    let roles = p.roles.get(..p.count).unwrap_or(&[]);
-    let mut rec = match Recognizer::<FEATURES, WINDOW, INPUT, GESTURES, MAX_NETS, Net>::new(
-        s.norm, s.gate, nets, roles, s.decider,
-    ) {
-        Ok(rec) => rec,
-        Err(_) => {
-            // consume the frames so the caller's "all input read" check holds
-            skip_frames(r)?;
-            return w.u8(STATUS_RECOGNIZER);
-        }
+    let e = p.ensemble();
+    let Some((group_roles, groups)) = p.group_roles() else {
+        skip_frames(r)?;
+        return w.u8(STATUS_ENSEMBLE);
     };
+    // one `Mean` per role over its `e` consecutive networks (group_roles checked the count)
+    let mut means: heapless::Vec<Mean<'_, Net>, MAX_NETS> = heapless::Vec::new();
+    for g in nets.chunks_exact(e).take(groups) {
+        let pushed = Mean::new(g).ok().is_some_and(|m| means.push(m).is_ok());
+        if !pushed {
+            skip_frames(r)?;
+            return w.u8(STATUS_ENSEMBLE);
+        }
+    }
+    let roles = group_roles.get(..groups).unwrap_or(&[]);
+    let mut rec =
+        match Recognizer::<FEATURES, WINDOW, INPUT, GESTURES, MAX_NETS, Mean<'_, Net>>::new(
+            s.norm, s.gate, &means, roles, s.decider,
+        ) {
+            Ok(rec) => rec,
+            Err(_) => {
+                // consume the frames so the caller's "all input read" check holds
+                skip_frames(r)?;
+                return w.u8(STATUS_RECOGNIZER);
+            }
+        };
     w.u8(0)?;
     let t = r.u32()?;
     for _ in 0..t {
@@ -341,28 +401,36 @@ fn run_frames<Net: crate::mlp::Network<INPUT>>(
     Ok(())
 }
 
-#[inline(never)]
-fn gestures_f32(p: &Parsed<'_>, r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<(), VectorError> {
-    let mut nets = [const { BoardNet::ZERO }; MAX_NETS];
-    for (n, b) in nets.iter_mut().zip(&p.blobs).take(p.count) {
+fn gestures_f32(
+    p: &Parsed<'_>,
+    nets: &mut [BoardNet],
+    r: &mut Reader<'_>,
+    w: &mut Writer<'_>,
+) -> Result<(), VectorError> {
+    let nets = nets.get_mut(..p.count).ok_or(VectorError::WorkTooSmall)?;
+    for (n, b) in nets.iter_mut().zip(&p.blobs) {
         if let Err(e) = blob::load_f32(b, n) {
             skip_frames(r)?;
             return w.u8(blob_error_code(&e));
         }
     }
-    run_frames(p, nets.get(..p.count).unwrap_or(&[]), r, w)
+    run_frames(p, nets, r, w)
 }
 
-#[inline(never)]
-fn gestures_q15(p: &Parsed<'_>, r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<(), VectorError> {
-    let mut nets = [const { BoardNetQ::ZERO }; MAX_NETS];
-    for (n, b) in nets.iter_mut().zip(&p.blobs).take(p.count) {
+fn gestures_q15(
+    p: &Parsed<'_>,
+    nets: &mut [BoardNetQ],
+    r: &mut Reader<'_>,
+    w: &mut Writer<'_>,
+) -> Result<(), VectorError> {
+    let nets = nets.get_mut(..p.count).ok_or(VectorError::WorkTooSmall)?;
+    for (n, b) in nets.iter_mut().zip(&p.blobs) {
         if let Err(e) = blob::load_q15(b, n) {
             skip_frames(r)?;
             return w.u8(blob_error_code(&e));
         }
     }
-    run_frames(p, nets.get(..p.count).unwrap_or(&[]), r, w)
+    run_frames(p, nets, r, w)
 }
 
 fn skip_frames(r: &mut Reader<'_>) -> Result<(), VectorError> {
@@ -375,12 +443,16 @@ fn skip_frames(r: &mut Reader<'_>) -> Result<(), VectorError> {
     Ok(())
 }
 
-pub(super) fn compute_gestures(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<u32, VectorError> {
+pub(super) fn compute_gestures(
+    r: &mut Reader<'_>,
+    w: &mut Writer<'_>,
+    work: &mut super::Work<'_>,
+) -> Result<u32, VectorError> {
     let p = parse_settings(r)?;
     if p.settings.fixed {
-        gestures_q15(&p, r, w)?;
+        gestures_q15(&p, work.nets_q, r, w)?;
     } else {
-        gestures_f32(&p, r, w)?;
+        gestures_f32(&p, work.nets, r, w)?;
     }
     Ok(1)
 }
