@@ -14,6 +14,10 @@
 //! | 19..25 | left, right ankle relative to the hip centre, yaw-normalised frame, shoulder widths (kick) |
 //! | 25..31 | left, right hand velocity (features 9..15 minus the previous frame's; 0 after a gap), per frame |
 //! | 31..37 | left, right elbow relative to the shoulder centre in the torso frame, shoulder widths |
+//! | 37..39 | left, right hand's distance from the head joint, shoulder widths (goggles, change weapon) |
+//! | 39 | distance between the hands, shoulder widths |
+//! | 40 | hand asymmetry: distance between the left hand and the right hand mirrored about the torso's sagittal plane (features 9..15), shoulder widths (0 = both hands in mirror positions) |
+//! | 41 | hand-velocity asymmetry: the same for the velocities 25..31 (0 = moving in mirror image, as in beat both; 0 after a gap) |
 //!
 //! Guarantees: a frame without a skeleton, with a degenerate torso, a zero shoulder width or an
 //! arm whose angles are undefined is `None` (a gap, never zeros); every `Some` feature vector is
@@ -29,7 +33,7 @@ use std::path::{Path, PathBuf};
 /// The thesis's pose parameters: 4 angles per arm and the body yaw.
 pub const THESIS: usize = 9;
 /// All features.
-pub const FULL: usize = 37;
+pub const FULL: usize = 42;
 /// Feature names, for recordings and reports.
 pub const NAMES: [&str; FULL] = [
     "l_theta1",
@@ -69,6 +73,11 @@ pub const NAMES: [&str; FULL] = [
     "r_elbow_fwd",
     "r_elbow_left",
     "r_elbow_up",
+    "l_hand_head",
+    "r_hand_head",
+    "hands_dist",
+    "hands_asym",
+    "hands_vasym",
 ];
 /// Number of MSRC-12 gestures.
 pub const GESTURES: usize = 12;
@@ -94,10 +103,20 @@ fn p(s: &[[f32; 3]; JOINTS], j: usize) -> Vec3 {
     Vec3::from_array(s[j])
 }
 
-/// The features of one skeleton without velocities (indices `0..25`, then the elbows of
-/// `31..37` at `25..31`), or `None`.
-fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<[f32; 31]> {
-    let mut f = [0f32; 31];
+/// Static features of one skeleton (no velocities): indices `0..25`, then the elbows of
+/// `31..37` at `25..31` and the distances of `37..40` at `31..34`.
+const STATIC: usize = 34;
+
+/// Distance between `(f, l, u)` and the mirror image `(f, -l, u)` of `(f', l', u')` (mirrored
+/// about the torso's sagittal plane): 0 when the two are mirror images of each other.
+pub fn mirror_gap(a: &[f32], b: &[f32]) -> f32 {
+    let d = [a[0] - b[0], a[1] + b[1], a[2] - b[2]];
+    libm::sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+}
+
+/// The static features of one skeleton (see [`STATIC`]), or `None`.
+fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<[f32; STATIC]> {
+    let mut f = [0f32; STATIC];
     let (fwd, lat, up) = torso_axes(s)?;
     for (k, side) in [Side::Left, Side::Right].into_iter().enumerate() {
         let arm = arm_in_torso(s, side)?;
@@ -123,6 +142,11 @@ fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<[f32; 31]> {
         f[26 + 3 * k] = d.dot(lat);
         f[27 + 3 * k] = d.dot(up);
     }
+    let head = p(s, joint::HEAD);
+    let (hl, hr) = (p(s, joint::HAND_L), p(s, joint::HAND_R));
+    f[31] = hl.sub(head).norm() / sw;
+    f[32] = hr.sub(head).norm() / sw;
+    f[33] = hl.sub(hr).norm() / sw;
     // yaw-normalised camera frame: vertical = camera y, left = horizontal shoulder line
     let vert = Vec3::new(0.0, 1.0, 0.0);
     let left_h = Vec3::new(lateral.x, 0.0, lateral.z).normalized()?;
@@ -145,23 +169,32 @@ fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<[f32; 31]> {
 /// Features of every frame of a skeleton sequence (`None` = gap).
 pub fn sequence_features(frames: &[Frame]) -> Vec<Option<[f32; FULL]>> {
     let mut out = Vec::with_capacity(frames.len());
-    let mut prev: Option<[f32; 31]> = None;
+    let mut prev: Option<[f32; STATIC]> = None;
     for fr in frames {
         let cur = fr.skeleton.as_ref().and_then(static_features);
         out.push(cur.map(|c| {
             let mut f = [0f32; FULL];
             f[..25].copy_from_slice(&c[..25]);
             f[31..37].copy_from_slice(&c[25..31]);
+            f[37..40].copy_from_slice(&c[31..34]);
             if let Some(pv) = prev {
                 for k in 0..6 {
                     f[25 + k] = c[9 + k] - pv[9 + k];
                 }
             }
+            set_asymmetry(&mut f);
             f
         }));
         prev = cur;
     }
     out
+}
+
+/// Sets the asymmetry features 40 (hands) and 41 (hand velocities) from features 9..15 and
+/// 25..31 of the same vector.
+pub fn set_asymmetry(f: &mut [f32; FULL]) {
+    f[40] = mirror_gap(&f[9..12], &f[12..15]);
+    f[41] = mirror_gap(&f[25..28], &f[28..31]);
 }
 
 /// A ground-truth action point.
@@ -303,5 +336,71 @@ mod tests {
         ];
         let f = sequence_features(&frames);
         assert_eq!(f, vec![None, None]);
+    }
+
+    /// A person standing square to the camera, arms hanging, left and right mirror images
+    /// (Kinect camera frame, metres: the subject's left at −x, up +y, 2 m away).
+    fn standing() -> [[f32; 3]; JOINTS] {
+        let mut s = [[0f32; 3]; JOINTS];
+        let left = [
+            (joint::SHOULDER_L, [-0.2, 0.5, 2.0]),
+            (joint::ELBOW_L, [-0.25, 0.25, 1.95]),
+            (joint::WRIST_L, [-0.26, 0.05, 1.9]),
+            (joint::HAND_L, [-0.26, 0.0, 1.88]),
+            (12, [-0.1, 0.0, 2.0]),
+            (13, [-0.1, -0.45, 2.0]),
+            (14, [-0.1, -0.9, 2.0]),
+            (15, [-0.1, -0.95, 1.9]),
+        ];
+        for (j, [x, y, z]) in left {
+            s[j] = [x, y, z];
+            // the right joint of each pair is 4 indices on (arms 4→8, legs 12→16)
+            s[j + 4] = [-x, y, z];
+        }
+        s[joint::HIP_CENTER] = [0.0, 0.0, 2.0];
+        s[joint::SPINE] = [0.0, 0.2, 2.0];
+        s[joint::SHOULDER_CENTER] = [0.0, 0.5, 2.0];
+        s[joint::HEAD] = [0.0, 0.7, 2.0];
+        s
+    }
+
+    #[test]
+    fn head_distance_and_asymmetry_features() {
+        let still = standing();
+        let mut moved = still;
+        moved[joint::HAND_L][1] += 0.1; // the left hand rises 10 cm, the right stays
+        let frames: Vec<Frame> = [still, still, moved, still]
+            .into_iter()
+            .enumerate()
+            .map(|(t, s)| Frame {
+                time: t as u64,
+                skeleton: Some(s),
+            })
+            .chain([Frame {
+                time: 9,
+                skeleton: None,
+            }])
+            .collect();
+        let f = sequence_features(&frames);
+        assert_eq!(f.len(), 5);
+        assert!(f[4].is_none(), "a gap stays a gap");
+        let f: Vec<[f32; FULL]> = f[..4].iter().map(|v| v.expect("a usable pose")).collect();
+        assert!(f.iter().all(|v| v.iter().all(|x| x.is_finite())));
+        // hand to head: |(0.26, 0.7, 0.12)| / 0.4 shoulder widths, both hands alike
+        let d = (0.26f32 * 0.26 + 0.7 * 0.7 + 0.12 * 0.12).sqrt() / 0.4;
+        assert!((f[0][37] - d).abs() < 1e-4 && (f[0][38] - d).abs() < 1e-4);
+        assert!((f[0][39] - 0.52 / 0.4).abs() < 1e-4, "hands {}", f[0][39]);
+        // mirror images: no asymmetry, and no motion yet
+        assert!(f[0][40].abs() < 1e-5 && f[1][40].abs() < 1e-5);
+        assert_eq!((f[0][41], f[1][41]), (0.0, 0.0));
+        // one hand up by 0.25 shoulder widths: position and velocity asymmetric by as much
+        assert!((f[2][40] - 0.25).abs() < 1e-3, "asym {}", f[2][40]);
+        assert!((f[2][41] - 0.25).abs() < 1e-3, "vasym {}", f[2][41]);
+        assert!(
+            (f[2][37] - f[0][37]).abs() > 1e-3,
+            "the left hand came nearer the head"
+        );
+        assert!((f[3][41] - 0.25).abs() < 1e-3, "and went back");
+        assert!(f[3][40].abs() < 1e-5);
     }
 }

@@ -25,7 +25,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// A built-in configuration instead: better, thesis, thesis-unbalanced, previous, with-gate,
-    /// no-features, no-phase, round2, stride, stride-ensemble3, no-ensemble, no-refit,
+    /// no-features, no-phase, round2, round3, stride, stride-ensemble3, no-ensemble, no-refit,
     /// no-smoothing.
     #[arg(long, conflicts_with = "config")]
     pub preset: Option<String>,
@@ -104,8 +104,8 @@ pub struct ExportArgs {
     /// Subjects to export.
     #[arg(long, default_value = "1")]
     pub subjects: String,
-    /// Features per frame: 9 (thesis) or 37 (all).
-    #[arg(long, default_value_t = 37)]
+    /// Features per frame: 9 (thesis) or 42 (all).
+    #[arg(long, default_value_t = FULL)]
     pub features: usize,
     /// Output folder of `.gcrec` files.
     #[arg(long)]

@@ -4,7 +4,7 @@
 //! ```text
 //! gesticam-recording 1
 //! subject 11
-//! features 9              # 9 (the thesis's pose parameters) or 37 (all, see features.rs)
+//! features 9              # 9 (the thesis's pose parameters) or 42 (all, see features.rs)
 //! f 0.12 -0.3 ... 0.0     # one frame: exactly `features` numbers
 //! f -                     # a frame without a pose (a gap)
 //! tag 57 G3               # action point of gesture G3 at frame 57 (0-based)
@@ -127,7 +127,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Sequence> {
     })
 }
 
-/// Writes a sequence as a recording with `features` (9 or 37) numbers per frame.
+/// Writes a sequence as a recording with `features` (9 or 42) numbers per frame.
 pub fn to_text(seq: &Sequence, features: usize) -> String {
     let mut s = format!("{HEADER}\nsubject {}\nfeatures {features}\n", seq.subject);
     for f in &seq.frames {

@@ -35,7 +35,7 @@ pub const I_FULL: usize = FULL * WINDOW;
 pub enum FeatureSet {
     /// The thesis's nine pose parameters.
     Thesis,
-    /// All 37 features (see `features`).
+    /// All 42 features (see `features`).
     Full,
 }
 
@@ -126,7 +126,10 @@ pub struct TrainConfig {
     /// Thresholds tried on the validation subjects (0.3 to 0.95 by 0.05, 0.97, 0.99).
     pub threshold_grid: Vec<f32>,
     /// How many of the training subjects (the highest-numbered) are held out for early stopping
-    /// and threshold selection (2).
+    /// and threshold selection (3; 2 in `round2` and `round3`). With refitting the networks
+    /// are trained again on all training subjects anyway, so a third held-out subject costs
+    /// the final networks nothing and makes the decision settings less particular to two
+    /// people.
     pub validation_subjects: usize,
     /// Seed of every random choice (5).
     pub seed: u64,
@@ -174,14 +177,27 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The better configuration (issue 5, third round): [`TrainConfig::round2`] with windows
-    /// of 5 poses **9** frames apart (1.2 s) scored every 9th frame, and an **ensemble of 3**
-    /// seeded network sets per role, averaged, each network trained on 7,000 negatives (so
-    /// training takes about as long as one set on 20,000). Chosen on the inner cross-validation
-    /// over p01–p08 (BENCHMARKS.md).
+    /// The better configuration (issue 5, fourth round): [`TrainConfig::round3`] with early
+    /// stopping and the decision settings chosen on **three** held-out subjects instead of two
+    /// (then refit on all), on the 42 features of `features` (round 4 added the hands'
+    /// distances from the head and from each other and their mirror asymmetry). Chosen on the
+    /// inner cross-validation over p01–p08 (BENCHMARKS.md).
     pub fn better() -> Self {
         TrainConfig {
             name: "better".into(),
+            validation_subjects: 3,
+            ..TrainConfig::round3()
+        }
+    }
+
+    /// `better` of the third round: [`TrainConfig::round2`] with windows of 5 poses **9**
+    /// frames apart (1.2 s) scored every 9th frame, and an **ensemble of 3** seeded network
+    /// sets per role, averaged, each network trained on 7,000 negatives (so training takes
+    /// about as long as one set on 20,000); two validation subjects. (It ran on 37 features;
+    /// this preset uses today's 42.)
+    pub fn round3() -> Self {
+        TrainConfig {
+            name: "round3".into(),
             gate: fixed_rate(9),
             ensemble: 3,
             negatives: 7_000,
@@ -268,7 +284,8 @@ impl TrainConfig {
         }
     }
 
-    /// A named built-in configuration: `better`, `round2` (the second round's `better`),
+    /// A named built-in configuration: `better`, `round2` and `round3` (the second and third
+    /// rounds' `better`),
     /// `thesis`, `previous` (see [`TrainConfig::previous`]), `stride` (`round2` scored every
     /// 6th frame only, trained on those windows), or an ablation of `better`: `no-features`
     /// (thesis features), `with-gate` (the motion gate instead of fixed-rate windows),
@@ -302,6 +319,7 @@ impl TrainConfig {
                 ..b
             },
             "round2" => TrainConfig::round2(),
+            "round3" => TrainConfig::round3(),
             "stride" => TrainConfig {
                 name: name.into(),
                 gate: fixed_rate(6),
@@ -331,7 +349,7 @@ impl TrainConfig {
             },
             "previous" => TrainConfig::previous(),
             other => bail!(
-                "unknown configuration {other:?} (better, round2, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing)"
+                "unknown configuration {other:?} (better, round2, round3, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing)"
             ),
         })
     }
@@ -418,13 +436,15 @@ pub fn time_warp(seq: &Sequence, speed: f32) -> Sequence {
         };
         frames.push(f);
     }
-    // velocities (25..31) from the resampled hands (9..15), 0 after a gap
+    // velocities (25..31) from the resampled hands (9..15), 0 after a gap, and the
+    // asymmetries that depend on them
     for j in (0..m).rev() {
         let prev = if j > 0 { frames[j - 1] } else { None };
         if let Some(f) = frames[j].as_mut() {
             for k in 0..6 {
                 f[25 + k] = prev.map_or(0.0, |p| f[9 + k] - p[9 + k]);
             }
+            crate::features::set_asymmetry(f);
         }
     }
     let tags = seq
@@ -618,11 +638,17 @@ pub fn windows<const F: usize, const I: usize>(
         ..Samples::default()
     };
     let copies = (gate.interleave as usize).max(1);
+    // each copy is a gate of its own (the core's gate checks `interleave` only against the
+    // run-time limit; training may cut windows at more phases than the recogniser runs)
+    let one = GateConfig {
+        interleave: 1,
+        ..gate
+    };
     for seq in seqs {
         let labels = label(seq, cfg);
         let mut gates = Vec::new();
         for _ in 0..copies {
-            gates.push(Gate::<F>::new(gate).map_err(|e| anyhow::anyhow!("gate: {e}"))?);
+            gates.push(Gate::<F>::new(one).map_err(|e| anyhow::anyhow!("gate: {e}"))?);
         }
         let mut ws = vec![Window::<F, WINDOW>::default(); copies];
         for (t, f) in seq.frames.iter().enumerate() {
@@ -1157,6 +1183,26 @@ mod tests {
     }
 
     #[test]
+    fn training_windows_at_more_phases_than_the_run_time_gate_allows() {
+        // windows of 5 poses 9 frames apart span 37 frames: in 60 frames one gate copy ends
+        // windows at 36, 45, 54; nine copies (above the core's run-time limit of 8) at every
+        // frame from 36 on
+        let seq = toy_seq();
+        let norm = fit_norm::<FULL>(std::slice::from_ref(&seq));
+        let one = TrainConfig::better();
+        let all = TrainConfig {
+            train_interleave: 9,
+            ..TrainConfig::better()
+        };
+        let count = |cfg: &TrainConfig| {
+            windows::<FULL, I_FULL>(std::slice::from_ref(&seq), &norm, training_gate(cfg), cfg)
+                .unwrap()
+                .len()
+        };
+        assert_eq!((count(&one), count(&all)), (3, 24));
+    }
+
+    #[test]
     fn pick_caps_hard_negatives_and_fills_with_rest() {
         // 10 positives (gesture 0), 100 hard negatives (gesture 1), 1000 rest samples
         let mut s = Samples {
@@ -1206,6 +1252,8 @@ mod tests {
         // hands move 0.05 per source frame in 20..40: 0.1 per frame at twice the speed
         let f = fast.frames[12].unwrap();
         assert!((f[25] - 0.1).abs() < 1e-5, "velocity {}", f[25]);
+        // the velocity asymmetry follows the recomputed velocities (the right hand is still)
+        assert!((f[41] - 0.1).abs() < 1e-5, "velocity asymmetry {}", f[41]);
         assert!(
             fast.frames[6].unwrap()[25] == 0.0,
             "velocity after a gap is 0"
@@ -1333,6 +1381,16 @@ mod tests {
         // presets keep one set
         let b = TrainConfig::named("better").unwrap();
         assert_eq!((b.ensemble, b.negatives, b.gate.idle_frames), (3, 7000, 9));
+        assert_eq!(b.validation_subjects, 3);
+        let r3 = TrainConfig::named("round3").unwrap();
+        assert_eq!(
+            TrainConfig {
+                name: "better".into(),
+                validation_subjects: 3,
+                ..r3
+            },
+            b
+        );
         for n in ["round2", "previous", "thesis", "stride", "no-ensemble"] {
             assert_eq!(TrainConfig::named(n).unwrap().ensemble, 1, "{n}");
         }

@@ -137,7 +137,9 @@ fn model_round_trip_and_refusals() {
     std::fs::copy(dir2.join("g01_body.f32.gcnn"), &f).unwrap();
     let e = Model::load(&dir).err().unwrap().to_string();
     assert!(
-        e.contains("layer 0") && e.contains("45x25") && e.contains("185x25"),
+        e.contains("layer 0")
+            && e.contains("45x25")
+            && e.contains(&format!("{}x25", gesticam_host::train::I_FULL)),
         "{e}"
     );
     // a truncated int16 blob

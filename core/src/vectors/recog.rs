@@ -25,7 +25,7 @@ use crate::mlp::blob::{self, BlobError};
 use crate::mlp::fixed::MlpQ15;
 
 /// Pose features of the board configuration.
-pub const FEATURES: usize = 37;
+pub const FEATURES: usize = 42;
 /// Window length.
 pub const WINDOW: usize = 5;
 /// Network input.
