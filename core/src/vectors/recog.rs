@@ -27,7 +27,7 @@ use crate::mlp::fixed::MlpQ15;
 use crate::mlp::{Mean, Mlp, Network};
 
 /// Pose features of the board configuration.
-pub const FEATURES: usize = 37;
+pub const FEATURES: usize = 42;
 /// Window length.
 pub const WINDOW: usize = 5;
 /// Network input.
