@@ -401,16 +401,18 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
         },
         Role::Preparation,
     ];
+    // the motion gate of the synthetic sequences, with `interleave` staggered copies
+    let gate = |interleave: u32| GateConfig {
+        lower: 0.3,
+        upper: 6.0,
+        idle_frames: 10,
+        min_interval_frames: 1,
+        interleave,
+    };
     for fixed in [false, true] {
         let settings = recog::RecogSettings {
             fixed,
-            gate: GateConfig {
-                lower: 0.3,
-                upper: 6.0,
-                idle_frames: 10,
-                min_interval_frames: 1,
-                interleave: if fixed { 3 } else { 1 },
-            },
+            gate: gate(if fixed { 3 } else { 1 }),
             norm: PoseNorm::IDENTITY,
             decider: DeciderConfig {
                 threshold: [0.6; recog::GESTURES],
@@ -475,13 +477,8 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
         let s = recog::RecogSettings {
             fixed,
             ensemble: 2,
-            gate: GateConfig {
-                lower: 0.3,
-                upper: 6.0,
-                idle_frames: 10,
-                min_interval_frames: 1,
-                interleave: 1,
-            },
+            // the single f32 networks' gate: the core test compares their outputs
+            gate: gate(1),
             ..settings
         };
         b.add(Group::Gestures, |w| {

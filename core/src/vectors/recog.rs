@@ -401,31 +401,18 @@ fn run_frames<Net: Network<INPUT>>(
     Ok(())
 }
 
-fn gestures_f32(
+/// Decodes the vector's `p.count` blobs into `nets` with `load` and runs the recogniser on
+/// them; a blob that does not load gives its error code as the status.
+fn load_and_run<N: Network<INPUT>>(
     p: &Parsed<'_>,
-    nets: &mut [BoardNet],
+    nets: &mut [N],
+    load: fn(&[u8], &mut N) -> Result<(), BlobError>,
     r: &mut Reader<'_>,
     w: &mut Writer<'_>,
 ) -> Result<(), VectorError> {
     let nets = nets.get_mut(..p.count).ok_or(VectorError::WorkTooSmall)?;
     for (n, b) in nets.iter_mut().zip(&p.blobs) {
-        if let Err(e) = blob::load_f32(b, n) {
-            skip_frames(r)?;
-            return w.u8(blob_error_code(&e));
-        }
-    }
-    run_frames(p, nets, r, w)
-}
-
-fn gestures_q15(
-    p: &Parsed<'_>,
-    nets: &mut [BoardNetQ],
-    r: &mut Reader<'_>,
-    w: &mut Writer<'_>,
-) -> Result<(), VectorError> {
-    let nets = nets.get_mut(..p.count).ok_or(VectorError::WorkTooSmall)?;
-    for (n, b) in nets.iter_mut().zip(&p.blobs) {
-        if let Err(e) = blob::load_q15(b, n) {
+        if let Err(e) = load(b, n) {
             skip_frames(r)?;
             return w.u8(blob_error_code(&e));
         }
@@ -450,9 +437,9 @@ pub(super) fn compute_gestures(
 ) -> Result<u32, VectorError> {
     let p = parse_settings(r)?;
     if p.settings.fixed {
-        gestures_q15(&p, work.nets_q, r, w)?;
+        load_and_run(&p, work.nets_q, blob::load_q15, r, w)?;
     } else {
-        gestures_f32(&p, work.nets, r, w)?;
+        load_and_run(&p, work.nets, blob::load_f32, r, w)?;
     }
     Ok(1)
 }
