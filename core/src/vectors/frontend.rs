@@ -147,7 +147,7 @@ fn split_u8(buf: &mut [u8], n: usize) -> Result<(&mut [u8], &mut [u8]), VectorEr
     Ok((a, &mut rest[..n]))
 }
 
-pub(super) fn compute_background<const K: usize, const C: usize>(
+pub(super) fn compute_background<const K: usize, const C: usize, const L: usize>(
     r: &mut Reader<'_>,
     w: &mut Writer<'_>,
     work: &mut Work<'_>,
@@ -155,12 +155,12 @@ pub(super) fn compute_background<const K: usize, const C: usize>(
     let p = read_background_params(r)?;
     let (width, height, n) = read_size(r)?;
     let frames = r.u32()?;
-    let store_len = BackgroundModel::<K, C>::storage_len(width, height);
+    let store_len = BackgroundModel::<K, C, L>::storage_len(width, height);
     let store = work
         .u16s
         .get_mut(..store_len)
         .ok_or(VectorError::OutputFull)?;
-    let mut model = match BackgroundModel::<K, C>::new(store, width, height, &p) {
+    let mut model = match BackgroundModel::<K, C, L>::new(store, width, height, &p) {
         Ok(m) => m,
         Err(_) => {
             w.u8(1)?;

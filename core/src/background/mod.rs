@@ -18,6 +18,14 @@
 //! ## Fixed-point formats
 //! Storage is a flat `[u16]` lent by the caller, `K·(2 + C)` values per pixel:
 //! `weight_q16` (weight · 65535, 0 = unused slot), `var_q8` (σ² · 256), `mean_q8[C]` (μ · 256).
+//! The values are laid out in tiles of `L` horizontally adjacent pixels (a row's last tile
+//! padded): within a tile, field `f` of mode `k` of the tile's pixel `l` is value
+//! `(k·(2 + C) + f)·L + l`, so each field of `L` pixels is contiguous. `L = 1` is plain
+//! pixel-major order, which the board uses ([`BoardBackground`]); the host uses `L = 8`
+//! ([`HostBackground`]) for the lane kernel (`lanes.rs`): a tile whose pixels use at most one
+//! mode takes the fast path on all lanes at once, any other tile the whole update for all
+//! lanes at once, over only as many modes as its pixels use plus one — both bit-identical to the
+//! per-pixel update, which stays the reference and handles what the lanes cannot.
 //! Squared distances are `d2_q8` (·256), thresholds `*_q4` (·16), rates `*_q16` (·65536).
 //! Every product that can exceed 32 bits is computed in 64 bits. The per-pixel path has no
 //! division: ρ = α/π uses a 256-entry reciprocal table (relative error below 2⁻⁹), and the
@@ -36,6 +44,8 @@ use crate::image::{ImageError, MaskMut, YuyvFrame};
 use core::fmt;
 use serde::{Deserialize, Serialize};
 
+mod lanes;
+
 /// Mask value of a background pixel.
 pub const MASK_BACKGROUND: u8 = 0;
 /// Mask value of a shadow pixel (only with shadow detection on).
@@ -43,10 +53,12 @@ pub const MASK_SHADOW: u8 = 127;
 /// Mask value of a foreground pixel.
 pub const MASK_FOREGROUND: u8 = 255;
 
-/// The host configuration: 5 modes over Y, U, V (OpenCV MOG2's mixture size), 50 bytes/pixel.
-pub type HostBackground<'a> = BackgroundModel<'a, 5, 3>;
-/// The board configuration: 2 luminance modes, 12 bytes/pixel (a 160x120 stereo pair: 461 KB).
-pub type BoardBackground<'a> = BackgroundModel<'a, 2, 1>;
+/// The host configuration: 5 modes over Y, U, V (OpenCV MOG2's mixture size), 50 bytes/pixel,
+/// state in tiles of 8 pixels for the lane kernel.
+pub type HostBackground<'a> = BackgroundModel<'a, 5, 3, 8>;
+/// The board configuration: 2 luminance modes, 12 bytes/pixel (a 160x120 stereo pair: 461 KB),
+/// state pixel by pixel for the per-pixel kernel.
+pub type BoardBackground<'a> = BackgroundModel<'a, 2, 1, 1>;
 
 /// Parameters, with OpenCV MOG2's defaults.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -238,8 +250,10 @@ fn chi2_cdf_lut(dof: usize) -> [u8; 256] {
     lut
 }
 
-/// The background model over caller-lent storage of [`BackgroundModel::storage_len`] values.
-pub struct BackgroundModel<'a, const K: usize, const C: usize> {
+/// The background model over caller-lent storage of [`BackgroundModel::storage_len`] values:
+/// `K` modes per pixel over `C` channels (1: Y; 3: Y, U, V), the state laid out in tiles of `L`
+/// pixels (see the module doc; `L = 1` is pixel by pixel).
+pub struct BackgroundModel<'a, const K: usize, const C: usize, const L: usize = 1> {
     modes: &'a mut [u16],
     width: u16,
     height: u16,
@@ -252,10 +266,15 @@ pub struct BackgroundModel<'a, const K: usize, const C: usize> {
     prob_lut: Option<[u8; 256]>,
 }
 
-impl<'a, const K: usize, const C: usize> BackgroundModel<'a, K, C> {
+impl<'a, const K: usize, const C: usize, const L: usize> BackgroundModel<'a, K, C, L> {
     const CHECK: () = assert!(
-        K >= 1 && K <= 8 && (C == 1 || C == 3),
-        "K in 1..=8, C is 1 or 3"
+        K >= 1
+            && K <= 8
+            && (C == 1 || C == 3)
+            && L >= 1
+            && L <= 64
+            && (L == 1 || L.is_multiple_of(2)),
+        "K in 1..=8, C is 1 or 3, L is 1 or even and at most 64"
     );
     /// u16 values per mode.
     pub const MODE_LEN: usize = 2 + C;
@@ -264,9 +283,23 @@ impl<'a, const K: usize, const C: usize> BackgroundModel<'a, K, C> {
     /// Bytes of state per pixel.
     pub const BYTES_PER_PIXEL: usize = 2 * K * (2 + C);
 
-    /// u16 values of storage needed for a `width`x`height` model.
+    /// Tiles of `L` pixels per row (the last one partly unused when `L` does not divide the
+    /// width).
+    const fn tiles_per_row(width: u16) -> usize {
+        (width as usize).div_ceil(L)
+    }
+
+    /// u16 values of storage needed for a `width`x`height` model (`width·height·PIXEL_LEN`
+    /// when `L` divides the width).
     pub const fn storage_len(width: u16, height: u16) -> usize {
-        width as usize * height as usize * Self::PIXEL_LEN
+        height as usize * Self::tiles_per_row(width) * L * Self::PIXEL_LEN
+    }
+
+    /// Index in the storage of field `f` of mode `k` of pixel `(x, y)`.
+    fn index(&self, x: u16, y: u16, k: usize, f: usize) -> usize {
+        let (x, y) = (x as usize, y as usize);
+        let tile = y * Self::tiles_per_row(self.width) + x / L;
+        (tile * K * Self::MODE_LEN + k * Self::MODE_LEN + f) * L + x % L
     }
 
     /// A model over `storage` (cleared here), for frames of `width`x`height`.
@@ -337,21 +370,21 @@ impl<'a, const K: usize, const C: usize> BackgroundModel<'a, K, C> {
     /// The modes of pixel `(x, y)` as `(weight, variance, mean[C])` in real units, heaviest
     /// first (for inspection and tests).
     pub fn modes_at(&self, x: u16, y: u16) -> impl Iterator<Item = (f32, f32, [f32; C])> + '_ {
-        let i = (y as usize * self.width as usize + x as usize) * Self::PIXEL_LEN;
-        let px = self.modes.get(i..i + Self::PIXEL_LEN).unwrap_or(&[]);
-        px.chunks_exact(Self::MODE_LEN)
-            .take_while(|m| m.first().is_some_and(|&w| w > 0))
-            .map(|m| {
-                let mut mean = [0.0f32; C];
-                for (c, v) in mean.iter_mut().enumerate() {
-                    *v = m.get(2 + c).copied().unwrap_or(0) as f32 / 256.0;
-                }
-                (
-                    m.first().copied().unwrap_or(0) as f32 / 65535.0,
-                    m.get(1).copied().unwrap_or(0) as f32 / 256.0,
-                    mean,
-                )
-            })
+        let inside = x < self.width && y < self.height;
+        let get = move |k: usize, f: usize| {
+            self.modes
+                .get(self.index(x, y, k, f))
+                .copied()
+                .filter(|_| inside)
+                .unwrap_or(0)
+        };
+        (0..K).take_while(move |&k| get(k, 0) > 0).map(move |k| {
+            let mut mean = [0.0f32; C];
+            for (c, v) in mean.iter_mut().enumerate() {
+                *v = get(k, 2 + c) as f32 / 256.0;
+            }
+            (get(k, 0) as f32 / 65535.0, get(k, 1) as f32 / 256.0, mean)
+        })
     }
 
     /// Learns `frame` and classifies it into `mask` (0 background, 255 foreground, 127 shadow);
@@ -388,8 +421,8 @@ impl<'a, const K: usize, const C: usize> BackgroundModel<'a, K, C> {
         let k = Kernel::new(self.fx, alpha, self.detect_shadows, lut);
         // C is 1 or 3 (checked at compile time): mode arrays of 3 or 5 u16.
         Ok(match C {
-            1 => k.frame::<K, 1, 3>(self.modes, self.width, frame, mask, prob),
-            _ => k.frame::<K, 3, 5>(self.modes, self.width, frame, mask, prob),
+            1 => k.frame::<K, 1, 3, L>(self.modes, self.width, frame, mask, prob),
+            _ => k.frame::<K, 3, 5, L>(self.modes, self.width, frame, mask, prob),
         })
     }
 }
@@ -462,8 +495,9 @@ impl<'l> Kernel<'l> {
 }
 
 impl Kernel<'_> {
-    /// Every pixel of a frame; `modes` holds `width·height·K` modes of `M = 2 + C` values.
-    fn frame<const K: usize, const C: usize, const M: usize>(
+    /// Every pixel of a frame; `modes` holds the state of `width·height` pixels, `K` modes of
+    /// `M = 2 + C` values each, in tiles of `L` pixels.
+    fn frame<const K: usize, const C: usize, const M: usize, const L: usize>(
         &self,
         modes: &mut [u16],
         width: u16,
@@ -471,10 +505,121 @@ impl Kernel<'_> {
         mask: &mut MaskMut<'_>,
         prob: Option<&mut MaskMut<'_>>,
     ) -> FrameStats {
-        match prob {
-            Some(p) => self.frame_impl::<K, C, M, true>(modes, width, frame, mask, Some(p)),
-            None => self.frame_impl::<K, C, M, false>(modes, width, frame, mask, None),
+        match (prob, L) {
+            (Some(p), 1) => self.frame_impl::<K, C, M, true>(modes, width, frame, mask, Some(p)),
+            (None, 1) => self.frame_impl::<K, C, M, false>(modes, width, frame, mask, None),
+            (Some(p), _) => {
+                self.frame_tiles::<K, C, M, L, true>(modes, width, frame, mask, Some(p))
+            }
+            (None, _) => self.frame_tiles::<K, C, M, L, false>(modes, width, frame, mask, None),
         }
+    }
+
+    /// [`Kernel::frame`] over tiles of `L > 1` pixels: a full tile through the lane kernel, the
+    /// pixels of a row's last, partial tile one by one.
+    #[allow(clippy::needless_range_loop)] // l indexes the lanes of several arrays
+    fn frame_tiles<
+        const K: usize,
+        const C: usize,
+        const M: usize,
+        const L: usize,
+        const PROB: bool,
+    >(
+        &self,
+        modes: &mut [u16],
+        width: u16,
+        frame: &YuyvFrame<'_>,
+        mask: &mut MaskMut<'_>,
+        mut prob: Option<&mut MaskMut<'_>>,
+    ) -> FrameStats {
+        let mut stats = FrameStats::default();
+        let w = width as usize;
+        let (lanes, _) = modes.as_chunks_mut::<L>();
+        let (fields, _) = lanes.as_chunks_mut::<M>();
+        let (tiles, _) = fields.as_chunks_mut::<K>();
+        let mut no_prob = [0u8; L];
+        for (y, row_tiles) in tiles.chunks_exact_mut(w.div_ceil(L)).enumerate() {
+            let y = y as u16;
+            let (Some(src), Some(dst)) = (frame.row(y), mask.row_mut(y)) else {
+                break;
+            };
+            let mut prow = prob.as_deref_mut().and_then(|p| p.row_mut(y));
+            let (pairs, _) = src.as_chunks::<2>(); // [Y, U] or [Y, V] per pixel
+            for (t, tile) in row_tiles.iter_mut().enumerate() {
+                let x0 = t * L;
+                let full = (
+                    pairs
+                        .get(x0..x0 + L)
+                        .and_then(|p| <&[[u8; 2]; L]>::try_from(p).ok()),
+                    dst.get_mut(x0..x0 + L)
+                        .and_then(|d| <&mut [u8; L]>::try_from(d).ok()),
+                );
+                if let (Some(px), Some(out)) = full {
+                    let mut x = [[0u32; L]; C];
+                    for l in 0..L {
+                        x[0][l] = (px[l][0] as u32) << 8;
+                        if let Some(u) = x.get_mut(1) {
+                            u[l] = (px[l & !1][1] as u32) << 8;
+                        }
+                        if let Some(v) = x.get_mut(2) {
+                            v[l] = (px[l | 1][1] as u32) << 8;
+                        }
+                    }
+                    let pout = prow
+                        .as_deref_mut()
+                        .and_then(|r| r.get_mut(x0..x0 + L))
+                        .and_then(|r| <&mut [u8; L]>::try_from(r).ok())
+                        .unwrap_or(&mut no_prob);
+                    // modes that no lane of the tile uses are skipped (`tile_prefix`)
+                    let used = tile
+                        .iter()
+                        .take_while(|m| m[0].iter().any(|&w| w != 0))
+                        .count();
+                    let done = match used + 1 {
+                        1 | 2 => self.tile_single::<K, C, M, L, PROB>(tile, &x, out, pout),
+                        3 => self.tile_prefix::<3, K, C, M, L, PROB>(tile, &x, out, pout),
+                        4 => self.tile_prefix::<4, K, C, M, L, PROB>(tile, &x, out, pout),
+                        _ => None,
+                    };
+                    if done.is_none() {
+                        self.tile::<K, C, M, L, PROB>(tile, &x, out, pout);
+                    }
+                    continue;
+                }
+                // the partial tile at the end of the row
+                for l in 0..L.min(w.saturating_sub(x0)) {
+                    let xi = x0 + l;
+                    let (Some(&[yv, _]), Some(&[_, u]), Some(&[_, v])) =
+                        (pairs.get(xi), pairs.get(xi & !1), pairs.get(xi | 1))
+                    else {
+                        break;
+                    };
+                    let mut px = [[0u16; M]; K];
+                    for k in 0..K {
+                        for f in 0..M {
+                            px[k][f] = tile[k][f][l];
+                        }
+                    }
+                    let (m, p) = self.pixel::<K, C, M, PROB>(&mut px, &feature::<C>(yv, u, v));
+                    for k in 0..K {
+                        for f in 0..M {
+                            tile[k][f][l] = px[k][f];
+                        }
+                    }
+                    if let Some(d) = dst.get_mut(xi) {
+                        *d = m;
+                    }
+                    if let Some(d) = prow.as_deref_mut().and_then(|r| r.get_mut(xi)) {
+                        *d = p;
+                    }
+                }
+            }
+            stats.foreground += dst.iter().filter(|&&l| l == MASK_FOREGROUND).count() as u32;
+            if self.detect_shadows {
+                stats.shadow += dst.iter().filter(|&&l| l == MASK_SHADOW).count() as u32;
+            }
+        }
+        stats
     }
 
     fn frame_impl<const K: usize, const C: usize, const M: usize, const PROB: bool>(
@@ -1018,6 +1163,215 @@ mod tests {
             }
         }
         assert!(fast > 1000, "fast-path cases {fast}");
+    }
+
+    /// A random pixel state: plausible (a heavy first mode, light others) or garbage.
+    fn random_modes<const K: usize, const M: usize>(
+        rng: &mut impl rand_core::Rng,
+    ) -> [[u16; M]; K] {
+        let mut modes = [[0u16; M]; K];
+        let n = rng.next_u32() as usize % (K + 1);
+        let garbage = rng.next_u32().is_multiple_of(5);
+        for (j, m) in modes.iter_mut().enumerate() {
+            if j >= n && !garbage {
+                break;
+            }
+            for (f, v) in m.iter_mut().enumerate() {
+                *v = rng.next_u32() as u16;
+                if f == 0 && !garbage {
+                    *v = if j == 0 {
+                        65535 - (rng.next_u32() % 3000) as u16
+                    } else {
+                        1 + (rng.next_u32() % 4000) as u16
+                    };
+                }
+                if f == 1 && !garbage {
+                    *v = 1024 + (rng.next_u32() % 18000) as u16;
+                }
+            }
+        }
+        if n == 1 && rng.next_u32().is_multiple_of(2) {
+            modes[0][0] = 65535;
+        }
+        modes
+    }
+
+    /// One way of updating a tile (the lane kernel or one of its views).
+    type TileRun<const K: usize, const C: usize, const M: usize, const L: usize> =
+        fn(
+            &Kernel<'_>,
+            &mut [[[u16; L]; M]; K],
+            &[[u32; L]; C],
+            &mut [u8; L],
+            &mut [u8; L],
+        ) -> Option<u32>;
+
+    /// The lane kernel (all modes, and every prefix view it can take) gives, lane by lane,
+    /// what the per-pixel update gives, on plausible and on garbage states.
+    fn lanes_equal_per_pixel<const K: usize, const C: usize, const M: usize>(seed: u64) {
+        use rand_core::{Rng, SeedableRng};
+        const L: usize = 8;
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(seed);
+        let lut = chi2_cdf_lut(C);
+        let mut rare = 0u32;
+        let mut ran = [0u32; 5];
+        for trial in 0..3000u32 {
+            let p = BackgroundParams {
+                detect_shadows: trial % 2 == 0,
+                background_ratio: if trial % 97 == 0 { 1e-7 } else { 0.9 },
+                var_threshold_gen: if trial % 5 == 0 { 1000.0 } else { 9.0 },
+                ..Default::default()
+            };
+            let fx = p.fixed().unwrap();
+            let alpha = [131u32, 655, 4096, 16384, 40000, 65536][(trial % 6) as usize];
+            let k = Kernel::new(fx, alpha, p.detect_shadows, &lut);
+            // a tile whose lanes use at most `cap` modes, so that prefix views apply too
+            let cap = 1 + rng.next_u32() as usize % K;
+            let mut px = [[[0u16; M]; K]; L];
+            let mut x = [[0u32; L]; C];
+            for l in 0..L {
+                px[l] = random_modes::<K, M>(&mut rng);
+                if trial % 3 == 0 {
+                    for m in px[l].iter_mut().skip(cap) {
+                        m[0] = 0;
+                    }
+                }
+                for c in 0..C {
+                    let near = px[l][0][2 + c] as i32 + (rng.next_u32() % 3000) as i32 - 1500;
+                    x[c][l] = if rng.next_u32() % 4 == 0 {
+                        rng.next_u32() % 256
+                    } else {
+                        (near.clamp(0, 65280) >> 8) as u32
+                    } << 8;
+                }
+            }
+            let mut tile = [[[0u16; L]; M]; K];
+            for l in 0..L {
+                for kk in 0..K {
+                    for f in 0..M {
+                        tile[kk][f][l] = px[l][kk][f];
+                    }
+                }
+            }
+            let mut expect = px;
+            let mut expect_out = [(0u8, 0u8); L];
+            for l in 0..L {
+                let mut xl = [0u32; C];
+                for c in 0..C {
+                    xl[c] = x[c][l];
+                }
+                expect_out[l] = k.general::<K, C, M, true>(&mut expect[l], &xl);
+            }
+            let views: [TileRun<K, C, M, L>; 5] = [
+                |k, t, x, m, p| Some(k.tile::<K, C, M, L, true>(t, x, m, p)),
+                |k, t, x, m, p| k.tile_single::<K, C, M, L, true>(t, x, m, p),
+                |k, t, x, m, p| k.tile_prefix::<2, K, C, M, L, true>(t, x, m, p),
+                |k, t, x, m, p| k.tile_prefix::<3, K, C, M, L, true>(t, x, m, p),
+                |k, t, x, m, p| k.tile_prefix::<4, K, C, M, L, true>(t, x, m, p),
+            ];
+            let max_n = (0..L)
+                .map(|l| px[l].iter().take_while(|m| m[0] != 0).count())
+                .max()
+                .unwrap_or(0);
+            let garbage = (0..L).any(|l| px[l].iter().skip_while(|m| m[0] != 0).any(|m| m[0] != 0));
+            for (v, run) in views.iter().enumerate() {
+                // a view of J modes (v ≥ 1) applies when every lane uses fewer than J
+                let j = [K, 2, 2, 3, 4][v];
+                if v > 0 && (max_n >= j || garbage) {
+                    continue;
+                }
+                let mut t = tile;
+                let (mut m, mut pr) = ([0u8; L], [0u8; L]);
+                let Some(r) = run(&k, &mut t, &x, &mut m, &mut pr) else {
+                    continue;
+                };
+                rare += r;
+                ran[v] += 1;
+                for l in 0..L {
+                    let mut got = [[0u16; M]; K];
+                    for kk in 0..K {
+                        for f in 0..M {
+                            got[kk][f] = t[kk][f][l];
+                        }
+                    }
+                    assert_eq!(
+                        ((m[l], pr[l]), got),
+                        (expect_out[l], expect[l]),
+                        "trial {trial} view {v} lane {l}: {:?} x {:?}",
+                        px[l],
+                        (0..C).map(|c| x[c][l]).collect::<std::vec::Vec<_>>()
+                    );
+                }
+            }
+        }
+        assert!(rare > 0, "the per-pixel fallback was exercised");
+        // every view that exists for this K ran on some tiles
+        for (v, &r) in ran.iter().enumerate() {
+            let j = [K, 2, 2, 3, 4][v];
+            assert!(j > K || r > 50, "view {v} ran on {r} tiles");
+        }
+    }
+
+    #[test]
+    fn lane_kernel_is_the_per_pixel_update() {
+        lanes_equal_per_pixel::<5, 3, 5>(21);
+        lanes_equal_per_pixel::<2, 1, 3>(22);
+        lanes_equal_per_pixel::<3, 3, 5>(23);
+        lanes_equal_per_pixel::<1, 1, 3>(24);
+    }
+
+    /// Whole models: tiles of 8 pixels (the lane kernel, partial tiles at the end of rows)
+    /// and pixel by pixel give the same masks, probabilities and modes on a changing scene.
+    #[test]
+    fn tiled_model_equals_pixel_model() {
+        for (w, h, shadows) in [(64u16, 6u16, false), (44, 5, true), (6, 3, false)] {
+            let p = BackgroundParams {
+                detect_shadows: shadows,
+                ..Default::default()
+            };
+            let mut sa = vec![0u16; BackgroundModel::<5, 3, 8>::storage_len(w, h)];
+            let mut sb = vec![0u16; BackgroundModel::<5, 3, 1>::storage_len(w, h)];
+            let mut a = BackgroundModel::<5, 3, 8>::new(&mut sa, w, h, &p).unwrap();
+            let mut b = BackgroundModel::<5, 3, 1>::new(&mut sb, w, h, &p).unwrap();
+            let n = w as usize * h as usize;
+            let (mut ma, mut mb, mut pa, mut pb) =
+                (vec![0u8; n], vec![0u8; n], vec![0u8; n], vec![0u8; n]);
+            for t in 0..160u32 {
+                // a textured background, a moving bright box, flicker on some pixels
+                let f = frame_of(w, h, |x, y| {
+                    let (x, y) = (x as u32, y as u32);
+                    let inside = (x + 40 - (t % 40)) % 40 < 6 && y % 4 != 0;
+                    let flicker = (x * 7 + y * 3) % 5 == 0 && (t / 3) % 2 == 0;
+                    let base = (50 + 3 * x + 11 * y + if flicker { 60 } else { 0 }) as u8;
+                    if inside {
+                        (230, 60, 200)
+                    } else {
+                        (base, 120 + (y as u8), 128)
+                    }
+                });
+                let fr = YuyvFrame::packed(&f, w, h).unwrap();
+                let with_prob = t % 3 == 0;
+                let mut m = MaskMut::new(&mut ma, w, h, w as usize).unwrap();
+                let mut pm = MaskMut::new(&mut pa, w, h, w as usize).unwrap();
+                let ra = a
+                    .update(&fr, &mut m, if with_prob { Some(&mut pm) } else { None })
+                    .unwrap();
+                let mut m = MaskMut::new(&mut mb, w, h, w as usize).unwrap();
+                let mut pm = MaskMut::new(&mut pb, w, h, w as usize).unwrap();
+                let rb = b
+                    .update(&fr, &mut m, if with_prob { Some(&mut pm) } else { None })
+                    .unwrap();
+                assert_eq!((ra, &ma, &pa), (rb, &mb, &pb), "{w}x{h} frame {t}");
+            }
+            for y in 0..h {
+                for x in 0..w {
+                    let ea: std::vec::Vec<_> = a.modes_at(x, y).collect();
+                    let eb: std::vec::Vec<_> = b.modes_at(x, y).collect();
+                    assert_eq!(ea, eb, "{w}x{h} pixel {x},{y}");
+                }
+            }
+            assert!(a.modes_at(0, 0).count() >= 1 && a.modes_at(w, 0).count() == 0);
+        }
     }
 
     #[test]
