@@ -4,7 +4,7 @@
 use crate::frames::{YuyvImage, image_files, load_input};
 use anyhow::{Context, Result, bail};
 use gesticam_core::background::{
-    BackgroundError, BackgroundParams, BoardBackground, FrameStats, HostBackground,
+    BackgroundError, BackgroundParams, BoardBackground, FrameStats, HostBackground, HostBackground5,
 };
 use gesticam_core::image::{MaskMut, YuyvFrame};
 use serde::Serialize;
@@ -15,8 +15,10 @@ use std::time::{Duration, Instant};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ModelKind {
-    /// 5 modes over Y, U, V: 50 bytes/pixel.
+    /// 3 modes over Y, U, V: 30 bytes/pixel, the host configuration.
     Host,
+    /// 5 modes over Y, U, V (OpenCV MOG2's mixture size): 50 bytes/pixel.
+    Host5,
     /// 2 luminance modes: 12 bytes/pixel, the board configuration.
     Board,
 }
@@ -26,6 +28,7 @@ impl ModelKind {
     pub fn bytes_per_pixel(self) -> usize {
         match self {
             ModelKind::Host => HostBackground::BYTES_PER_PIXEL,
+            ModelKind::Host5 => HostBackground5::BYTES_PER_PIXEL,
             ModelKind::Board => BoardBackground::BYTES_PER_PIXEL,
         }
     }
@@ -56,6 +59,7 @@ impl Runner {
     pub fn new(kind: ModelKind, params: BackgroundParams, width: u16, height: u16) -> Result<Self> {
         let len = match kind {
             ModelKind::Host => HostBackground::storage_len(width, height),
+            ModelKind::Host5 => HostBackground5::storage_len(width, height),
             ModelKind::Board => BoardBackground::storage_len(width, height),
         };
         let mut r = Runner {
@@ -87,6 +91,10 @@ impl Runner {
         let res = match self.kind {
             ModelKind::Host => {
                 let mut m = HostBackground::resume(&mut self.storage, w, h, &p, frames)?;
+                f(&mut |a, b, c| m.update(a, b, c))
+            }
+            ModelKind::Host5 => {
+                let mut m = HostBackground5::resume(&mut self.storage, w, h, &p, frames)?;
                 f(&mut |a, b, c| m.update(a, b, c))
             }
             ModelKind::Board => {

@@ -70,9 +70,10 @@ pub fn background(
     std::fs::write(&raw, &rgb_all).with_context(|| format!("cannot write {}", raw.display()))?;
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/mog2_bench.py");
     let pixels = (frames * w as usize * h as usize) as f64;
-    let mut best: Vec<Option<Side>> = vec![None, None, None];
+    let kinds = [ModelKind::Host, ModelKind::Host5, ModelKind::Board];
+    let mut best: Vec<Option<Side>> = vec![None; kinds.len() + 1];
     for _ in 0..repeat.max(1) {
-        for (i, kind) in [ModelKind::Host, ModelKind::Board].into_iter().enumerate() {
+        for (i, kind) in kinds.into_iter().enumerate() {
             let mut r = Runner::new(kind, BackgroundParams::default(), w as u16, h as u16)?;
             let mut mask = vec![0u8; (w * h) as usize];
             let mut t = Duration::ZERO;
@@ -132,11 +133,11 @@ pub fn background(
             update_ns_per_pixel: v["update_ns_per_pixel"].as_f64().unwrap_or(f64::NAN),
             f_measure: v["f_measure"].as_f64().unwrap_or(f64::NAN),
         };
-        if best[2]
+        if best[kinds.len()]
             .as_ref()
             .is_none_or(|b| side.update_ns_per_pixel < b.update_ns_per_pixel)
         {
-            best[2] = Some(side);
+            best[kinds.len()] = Some(side);
         }
     }
     std::fs::remove_file(&raw).ok();

@@ -15,7 +15,7 @@ fn background_beats_mog2_on_cdnet_highway() {
     let Some(dir) = data::find("background/cdnet-highway", "background_beats_mog2").unwrap() else {
         return;
     };
-    for kind in [ModelKind::Host, ModelKind::Board] {
+    for kind in [ModelKind::Host, ModelKind::Host5, ModelKind::Board] {
         let r = eval(
             &dir.join("input"),
             &dir.join("groundtruth"),

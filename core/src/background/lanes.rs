@@ -11,13 +11,13 @@
 //!
 //! Guarantee: after any of them every lane holds exactly the state, mask value and probability
 //! that the per-pixel update [`Kernel::pixel`] gives for that pixel, on any stored state (tests
-//! compare them on plausible and on garbage states). A lane that would need one of the
-//! per-pixel update's divisions — ρ of an owner lighter than 256/65536, or a renormalisation of
-//! a weight sum more than 256 LSB away from one — or that leaves the fast path is recomputed by
-//! the per-pixel update from its state before the tile's update. Shadows are tested lane by
+//! compare them on plausible and on garbage states). A lane that would need the per-pixel
+//! update's one integer division — the renormalisation of a weight sum more than 256 LSB away
+//! from one — or that leaves the fast path is recomputed by the per-pixel update from its state
+//! before the tile's update. Shadows are tested lane by
 //! lane on foreground lanes; the probability image's divisions are lane by lane.
 
-use super::{Kernel, MASK_BACKGROUND, MASK_FOREGROUND, MASK_SHADOW, RECIP9};
+use super::{Kernel, MASK_BACKGROUND, MASK_FOREGROUND, MASK_SHADOW, rho_q16};
 
 /// One pixel's update written without branches (every choice a select), so that a loop of it
 /// over the lanes of a tile has a straight-line body.
@@ -127,12 +127,8 @@ impl Kernel<'_> {
                 o_mean[c] = if s { mean[k][c] } else { o_mean[c] };
             }
         }
-        // rho_q16 without its division branch: an owner lighter than 2^8 is a rare lane
-        let wo = owner_w.max(1);
-        let e = 31 - wo.leading_zeros();
-        let mut rare = (owner < kk) & (e < 8);
-        let t = (wo >> e.saturating_sub(8)) & 255;
-        let rho = ((alpha.min(32768) * RECIP9[t as usize] as u32) >> e).min(65536);
+        let rho = rho_q16(alpha, owner_w);
+        let mut rare = false;
         for c in 0..C {
             o_mean[c] =
                 (o_mean[c] as i32 + scale_q16(rho, x[c] as i32 - o_mean[c] as i32)) as u16 as u32;

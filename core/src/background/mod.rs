@@ -22,19 +22,20 @@
 //! padded): within a tile, field `f` of mode `k` of the tile's pixel `l` is value
 //! `(k·(2 + C) + f)·L + l`, so each field of `L` pixels is contiguous. `L = 1` is plain
 //! pixel-major order, which the board uses ([`BoardBackground`]); the host uses `L = 8`
-//! ([`HostBackground`]) for the lane kernel (`lanes.rs`): a tile whose pixels use at most one
+//! ([`HostBackground`], [`HostBackground5`]) for the lane kernel (`lanes.rs`): a tile whose pixels use at most one
 //! mode takes the fast path on all lanes at once, any other tile the whole update for all
 //! lanes at once, over only as many modes as its pixels use plus one — both bit-identical to the
 //! per-pixel update, which stays the reference and handles what the lanes cannot.
 //! Squared distances are `d2_q8` (·256), thresholds `*_q4` (·16), rates `*_q16` (·65536).
-//! Every product that can exceed 32 bits is computed in 64 bits. The per-pixel path has no
-//! division: ρ = α/π uses a 256-entry reciprocal table (relative error below 2⁻⁹), and the
-//! renormalisation a first-order scale while the weight sum is within 256 LSB of one. The
-//! remaining divisions (a new mode, a tiny weight, the probability image) are by a weight sum or
-//! weight ≥ 1 or a variance ≥ σ²_min > 0, so none divides by zero. The update is O(K) per pixel.
+//! Every product that can exceed 32 bits is computed in 64 bits (or split exactly into 32-bit
+//! halves in the lane kernel). ρ = α/π is one f32 division of exact integers, correctly rounded
+//! on every target, so the same bits on the host and the board (`rho_q16`); the renormalisation
+//! is a first-order scale while the weight sum is within 256 LSB of one, a division by the sum
+//! otherwise. Every divisor is a weight sum or weight ≥ 1 or a variance ≥ σ²_min > 0, so none
+//! is zero. The update is O(K) per pixel.
 //!
-//! Memory: `2·K·(2 + C)` bytes per pixel: [`HostBackground`] 50 B, [`BoardBackground`] 12 B
-//! (a stereo 160x120 pair: 461 KB).
+//! Memory: `2·K·(2 + C)` bytes per pixel: [`HostBackground`] 30 B, [`HostBackground5`] 50 B,
+//! [`BoardBackground`] 12 B (a stereo 160x120 pair: 461 KB).
 //!
 //! Guarantees: after [`BackgroundModel::new`] returns `Ok`, [`BackgroundModel::update`] either
 //! rejects a frame or mask of another size with [`BackgroundError::SizeMismatch`] or processes
@@ -53,9 +54,12 @@ pub const MASK_SHADOW: u8 = 127;
 /// Mask value of a foreground pixel.
 pub const MASK_FOREGROUND: u8 = 255;
 
-/// The host configuration: 5 modes over Y, U, V (OpenCV MOG2's mixture size), 50 bytes/pixel,
-/// state in tiles of 8 pixels for the lane kernel.
-pub type HostBackground<'a> = BackgroundModel<'a, 5, 3, 8>;
+/// The host configuration: 3 modes over Y, U, V (Stauffer and Grimson's mixture size), 30
+/// bytes/pixel, state in tiles of 8 pixels for the lane kernel.
+pub type HostBackground<'a> = BackgroundModel<'a, 3, 3, 8>;
+/// The host configuration with OpenCV MOG2's mixture size, 5 modes over Y, U, V: 50
+/// bytes/pixel, for scenes with more background modes than 3 (BENCHMARKS.md compares the two).
+pub type HostBackground5<'a> = BackgroundModel<'a, 5, 3, 8>;
 /// The board configuration: 2 luminance modes, 12 bytes/pixel (a 160x120 stereo pair: 461 KB),
 /// state pixel by pixel for the per-pixel kernel.
 pub type BoardBackground<'a> = BackgroundModel<'a, 2, 1, 1>;
@@ -902,33 +906,16 @@ impl Kernel<'_> {
     }
 }
 
-/// `round(2^24 / (t + 0.5))` for the 9-bit mantissas t = 256..511.
-const RECIP9: [u16; 256] = {
-    let mut t = [0u16; 256];
-    let mut i = 0;
-    while i < 256 {
-        let m2 = 2 * (256 + i as u64) + 1; // 2·(t + 0.5)
-        let r = ((1u64 << 25) + m2 / 2) / m2;
-        t[i] = if r > 65535 { 65535 } else { r as u16 };
-        i += 1;
-    }
-    t
-};
-
-/// ρ = α/π in Q16 (both Q16, 0 < α ≤ π), without a division when π ≥ 256/65536: the reciprocal
-/// of π's top 9 bits comes from [`RECIP9`] (relative error below 2⁻⁹). Never above 65536.
+/// ρ = α/π in Q16 (both Q16, π ≥ 1), truncated, never above 65536: one f32 division. Both
+/// operands are integers below 2^24 (α·2^16 a power-of-two multiple of one), so they are exact
+/// in f32, and IEEE 754 rounds the quotient correctly on every target (x86 SSE/AVX, the M4F's
+/// VDIV, soft float on an FPU-less core): the same bits everywhere, within 2⁻²⁴ relative of the
+/// exact quotient before the truncation; the lane kernel computes it the same way, eight lanes at
+/// a time.
 #[inline(always)]
 fn rho_q16(alpha_q16: u32, weight_q16: u32) -> u32 {
-    let w = weight_q16.max(1);
-    let e = 31 - w.leading_zeros(); // w ∈ [2^e, 2^(e+1))
-    let r = if e >= 8 {
-        let t = (w >> (e - 8)) as usize; // 256..=511
-        let recip = RECIP9.get(t.wrapping_sub(256)).copied().unwrap_or(256) as u32;
-        (alpha_q16.min(32768) * recip) >> e
-    } else {
-        (alpha_q16.min(65535) << 16) / w
-    };
-    r.min(65536)
+    let r = (alpha_q16.min(65536) as f32 * 65536.0) / weight_q16.max(1) as f32;
+    (r as u32).min(65536)
 }
 
 #[cfg(test)]
@@ -1007,17 +994,25 @@ mod tests {
     }
 
     #[test]
-    fn rho_table_is_within_its_bound() {
-        for alpha in [1u32, 7, 131, 655, 4096, 32768] {
-            for w in (alpha..=65535 + alpha).step_by(37) {
-                let exact = (alpha as f64 * 65536.0 / w as f64).min(65536.0);
-                let got = rho_q16(alpha, w) as f64;
+    fn rho_is_the_truncated_quotient() {
+        for alpha in [1u32, 7, 131, 655, 4096, 32768, 65536] {
+            for w in (1..=65535 + alpha).step_by(13) {
+                let exact = alpha as u64 * 65536 / w as u64; // floor
+                let got = rho_q16(alpha, w) as u64;
+                // the f32 quotient is within 2^-24 relative (2^-8 absolute here) of the exact
+                // one, so its truncation is the floor or, just below an integer, one above it
+                let e = exact.min(65536);
                 assert!(
-                    (got - exact).abs() <= exact / 512.0 + 1.0,
+                    got == e || (got == e + 1 && got <= 65536),
                     "α {alpha} π {w}: {got} vs {exact}"
                 );
             }
         }
+        assert_eq!(
+            rho_q16(131, 0),
+            65536,
+            "π = 0 is read as 1, no division by zero"
+        );
     }
 
     #[test]

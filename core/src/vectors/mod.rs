@@ -91,7 +91,8 @@ pub enum Group {
     Particles = 5,
     /// The board background model (2 luminance modes) over a frame sequence.
     BackgroundBoard = 10,
-    /// The host background model (5 modes, Y U V) over a frame sequence.
+    /// The host background model ([`crate::background::HostBackground`]: 3 modes, Y U V, tiles
+    /// of 8 pixels) over a frame sequence.
     BackgroundHost = 11,
     /// Skin classification and online adaptation over a frame sequence.
     Skin = 12,
@@ -214,7 +215,7 @@ pub fn compute(
         Group::KinematicsInverse => kinematics::compute_inverse(&mut r, &mut w)?,
         Group::Particles => particles::compute(&mut r, &mut w)?,
         Group::BackgroundBoard => frontend::compute_background::<2, 1, 1>(&mut r, &mut w, work)?,
-        Group::BackgroundHost => frontend::compute_background::<5, 3, 8>(&mut r, &mut w, work)?,
+        Group::BackgroundHost => frontend::compute_background::<3, 3, 8>(&mut r, &mut w, work)?,
         Group::Skin => frontend::compute_skin(&mut r, &mut w, work)?,
         Group::Blobs => frontend::compute_blobs(&mut r, &mut w, work)?,
         Group::Frontend => frontend::compute_frontend(&mut r, &mut w, work)?,
