@@ -178,6 +178,14 @@ pub struct DeciderConfig<const G: usize> {
     /// frame, restarted after every gap. `a = 0` is off; values are clamped to `[0, 0.99]`
     /// and NaN counts as 0.
     pub smoothing: f32,
+    /// Peak picking: 0 (off) decides an event on the first frame its gesture's score reaches
+    /// the threshold. `n > 0` waits for the score's peak: from that crossing on, the decision
+    /// is taken on the first frame the gesture's (smoothed) score falls below its running
+    /// maximum, at the latest `n` frames after the crossing, or on a gap; the event is then
+    /// emitted `delay_frames` later, so it is still causal with a delay of at most
+    /// `n + delay_frames` frames. Re-arming and the refractory periods count from the crossing,
+    /// and no other event is decided while one waits for its peak.
+    pub peak_frames: u32,
 }
 
 /// One recognised gesture.
@@ -205,6 +213,9 @@ pub struct Decider<const G: usize> {
     smoothed: Option<([f32; G], f32, f32)>,
     /// `cfg.smoothing` made usable once: clamped to `[0, 0.99]`, NaN or infinite = 0 (off).
     smoothing: f32,
+    /// A crossing waiting for its peak (peak picking): gesture, highest score so far, frames
+    /// since the crossing.
+    peak: Option<(u8, f32, u32)>,
 }
 
 fn nan_to_zero(x: f32) -> f32 {
@@ -222,6 +233,7 @@ impl<const G: usize> Decider<G> {
             frame: 0,
             pending: None,
             smoothed: None,
+            peak: None,
             smoothing: if cfg.smoothing.is_finite() {
                 cfg.smoothing.clamp(0.0, 0.99)
             } else {
@@ -272,7 +284,12 @@ impl<const G: usize> Decider<G> {
         }
         let Some((raw, prep, retr)) = scores else {
             self.smoothed = None;
-            return None;
+            // a gap ends the wait for a peak: the best score so far is the event
+            return self.peak.take().map(|(gesture, score, _)| Event {
+                frame,
+                gesture,
+                score,
+            });
         };
         let a = self.smoothing;
         let mix = |old: f32, new: f32| a * old + (1.0 - a) * nan_to_zero(new);
@@ -302,6 +319,20 @@ impl<const G: usize> Decider<G> {
                 best = Some((g, s));
             }
         }
+        if let Some((g, top, waited)) = self.peak {
+            let s = scores.get(usize::from(g)).copied().map_or(0.0, nan_to_zero);
+            let waited = waited.saturating_add(1);
+            if s < top || waited >= self.cfg.peak_frames {
+                self.peak = None;
+                return Some(Event {
+                    frame,
+                    gesture: g,
+                    score: top.max(s),
+                });
+            }
+            self.peak = Some((g, s, waited));
+            return None;
+        }
         let (g, s) = best?;
         if self.cfg.use_phase && nan_to_zero(prep).max(nan_to_zero(retr)) >= s {
             return None;
@@ -323,6 +354,10 @@ impl<const G: usize> Decider<G> {
                 *t = 0;
             }
             self.since = 0;
+            if self.cfg.peak_frames > 0 {
+                self.peak = Some((g as u8, s, 0));
+                return None;
+            }
             return Some(Event {
                 frame,
                 gesture: g as u8,
@@ -594,7 +629,42 @@ mod tests {
             delay_frames: 0,
             gesture_refractory_frames: [0; 2],
             smoothing: 0.0,
+            peak_frames: 0,
         }
+    }
+
+    #[test]
+    fn peak_picking_decides_at_the_peak_within_the_bound() {
+        let run = |peak_frames: u32, delay_frames: u32, seq: &[Option<[f32; 2]>]| {
+            let mut d = Decider::new(DeciderConfig {
+                peak_frames,
+                delay_frames,
+                refractory_frames: 0,
+                ..decider(false)
+            });
+            seq.iter()
+                .filter_map(|x| d.step(x.as_ref().map(|x| (x, 0.0, 0.0))))
+                .map(|e| (e.frame, e.gesture, e.score))
+                .collect::<std::vec::Vec<_>>()
+        };
+        let s = |a: f32| Some([a, 0.0]);
+        // crossing at 1, rising to 0.9 at 3, falling at 4: decided at 4 with the peak's score
+        let rise = [s(0.1), s(0.6), s(0.7), s(0.9), s(0.8), s(0.2), s(0.1)];
+        assert_eq!(run(10, 0, &rise), [(4, 0, 0.9)]);
+        assert_eq!(run(10, 2, &rise), [(6, 0, 0.9)], "the delay comes on top");
+        // off: the crossing itself; a bound of 2 frames: decided 2 frames after the crossing
+        assert_eq!(run(0, 0, &rise), [(1, 0, 0.6)]);
+        assert_eq!(run(2, 0, &rise), [(3, 0, 0.9)]);
+        // a level score waits for the bound; a gap ends the wait (the event follows the gap)
+        let level = [s(0.9), s(0.9), s(0.9), s(0.9), s(0.9), s(0.9)];
+        assert_eq!(run(3, 0, &level), [(3, 0, 0.9)]);
+        let gap = [s(0.6), s(0.7), None, s(0.1)];
+        assert_eq!(run(10, 0, &gap), [(3, 0, 0.7)]);
+        // nothing else is decided while an event waits; NaN scores count as 0 and end it
+        let other = [s(0.6), Some([0.7, 0.95]), Some([0.1, 0.95]), s(0.1)];
+        assert_eq!(run(10, 0, &other), [(2, 0, 0.7)]);
+        let nan = [s(0.6), s(f32::NAN), s(0.1)];
+        assert_eq!(run(10, 0, &nan), [(1, 0, 0.6)]);
     }
 
     #[test]

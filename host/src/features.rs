@@ -197,6 +197,32 @@ pub fn set_asymmetry(f: &mut [f32; FULL]) {
     f[41] = mirror_gap(&f[25..28], &f[28..31]);
 }
 
+/// The features of the mirror image of a pose: the skeleton reflected about the torso's
+/// sagittal plane, so the left arm does what the right arm did and vice versa. The left and
+/// right blocks swap (arm angles 0..8, hands, ankles, velocities, elbows, hand–head distances),
+/// every torso-frame `left` component changes sign, and so do the yaw (8) and the torso's
+/// lean to the left (16); the hip height, the hands' distance and both asymmetries stay. This
+/// equals [`sequence_features`] of the reflected skeleton with the left and right joints
+/// swapped (the arm frames are mirror images of each other, see `crate::torso`).
+pub fn mirror_features(f: &[f32; FULL]) -> [f32; FULL] {
+    let mut m = *f;
+    m[..4].copy_from_slice(&f[4..8]);
+    m[4..8].copy_from_slice(&f[..4]);
+    m[8] = -f[8];
+    m[16] = -f[16];
+    // (left, right) 3-vectors in (forward, left, up)-like frames
+    for (l, r) in [(9, 12), (19, 22), (25, 28), (31, 34)] {
+        for k in 0..3 {
+            let s = if k == 1 { -1.0 } else { 1.0 };
+            m[l + k] = s * f[r + k];
+            m[r + k] = s * f[l + k];
+        }
+    }
+    m.swap(37, 38);
+    set_asymmetry(&mut m);
+    m
+}
+
 /// A ground-truth action point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TagFrame {
@@ -362,6 +388,72 @@ mod tests {
         s[joint::SHOULDER_CENTER] = [0.0, 0.5, 2.0];
         s[joint::HEAD] = [0.0, 0.7, 2.0];
         s
+    }
+
+    #[test]
+    fn mirrored_features_are_the_features_of_the_mirrored_skeleton() {
+        // a turned, leaning person: left hand raised and forward, right elbow out, right
+        // ankle kicked forward; two frames so the velocities are not zero
+        let pose = |t: f32| {
+            let mut s = standing();
+            s[joint::HAND_L] = [-0.3, 0.6 + 0.05 * t, 1.7];
+            s[joint::WRIST_L] = [-0.29, 0.55 + 0.05 * t, 1.72];
+            s[joint::ELBOW_L] = [-0.32, 0.4, 1.85];
+            s[joint::ELBOW_R] = [0.4, 0.3, 2.0];
+            s[joint::HAND_R][2] -= 0.1 * t;
+            s[18] = [0.12, -0.7, 1.6];
+            s[joint::HEAD] = [0.05, 0.7, 2.0];
+            for j in s.iter_mut() {
+                // 20 degrees of yaw about the vertical through the hips
+                let (x, z) = (j[0], j[2] - 2.0);
+                let (c, sn) = (0.94f32, 0.342f32);
+                j[0] = c * x + sn * z;
+                j[2] = 2.0 - sn * x + c * z;
+            }
+            s
+        };
+        let mirror_skeleton = |s: [[f32; 3]; JOINTS]| {
+            let mut m = s;
+            for (j, p) in s.iter().enumerate() {
+                // left/right pairs: arms 4..8 ↔ 8..12, legs 12..16 ↔ 16..20
+                let k = match j {
+                    4..8 | 12..16 => j + 4,
+                    8..12 | 16..20 => j - 4,
+                    _ => j,
+                };
+                m[k] = [-p[0], p[1], p[2]];
+            }
+            m
+        };
+        let frames = |f: &dyn Fn([[f32; 3]; JOINTS]) -> [[f32; 3]; JOINTS]| -> Vec<Frame> {
+            (0..2)
+                .map(|t| Frame {
+                    time: t as u64,
+                    skeleton: Some(f(pose(t as f32))),
+                })
+                .collect()
+        };
+        let plain = sequence_features(&frames(&|s| s));
+        let mirrored = sequence_features(&frames(&mirror_skeleton));
+        for (a, b) in plain.iter().zip(&mirrored) {
+            let (a, b) = (a.expect("a usable pose"), b.expect("a usable pose"));
+            let m = mirror_features(&a);
+            for k in 0..FULL {
+                assert!(
+                    (m[k] - b[k]).abs() < 1e-4,
+                    "feature {k}: {} vs {}",
+                    m[k],
+                    b[k]
+                );
+            }
+            // not a trivially symmetric pose, and mirroring twice is the identity
+            assert!((m[9] - a[9]).abs() > 0.1 && (m[10] + a[12 + 1]).abs() < 1e-6);
+            assert_eq!(mirror_features(&m), a);
+        }
+        assert!(
+            mirrored[1].unwrap()[41] > 0.01,
+            "the hands move differently"
+        );
     }
 
     #[test]

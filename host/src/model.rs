@@ -92,6 +92,10 @@ pub struct Manifest {
     /// Causal exponential smoothing factor of the scores (0 = off).
     #[serde(default)]
     pub smoothing: f32,
+    /// Peak picking, frames (0 = off, and in older models; see
+    /// `gesticam_core::gestures::DeciderConfig::peak_frames`).
+    #[serde(default)]
+    pub peak_frames: u32,
     /// Subjects trained on.
     pub train_subjects: Vec<u32>,
     /// Subjects used for early stopping and threshold selection.
@@ -168,6 +172,7 @@ impl Manifest {
                 self.gesture_refractory_frames.get(g).copied().unwrap_or(0)
             }),
             smoothing: self.smoothing,
+            peak_frames: self.peak_frames,
         })
     }
 
@@ -444,6 +449,7 @@ fn fit_generic<const F: usize, const I: usize>(
         rules: default_rules().to_vec(),
         gesture_refractory_frames: vec![0; GESTURES],
         smoothing: 0.0,
+        peak_frames: 0,
         train_subjects: subjects(fit),
         validation_subjects: subjects(val),
         config: cfg.clone(),
@@ -586,8 +592,9 @@ pub fn fit(fit: &[Sequence], val: &[Sequence], cfg: &TrainConfig, progress: bool
 /// Settings of the (refractory, delay, smoothing) grid whose per-gesture thresholds are refined.
 const REFINE: usize = 3;
 
-/// Chooses the refractory period, the event delay, the smoothing and per-gesture thresholds
-/// that maximise macro-F1 on `seqs`: for each (refractory, delay, smoothing) of the grids, the
+/// Chooses the refractory period, the event delay, the smoothing, the peak picking and
+/// per-gesture thresholds that maximise macro-F1 on `seqs`: for each (refractory, delay,
+/// smoothing, peak) of the grids, the
 /// best common threshold; for the `REFINE` (3) best of those, one pass of per-gesture coordinate
 /// ascent on the thresholds; on the best result, one pass over the per-gesture refractory
 /// periods and one more over the thresholds.
@@ -608,6 +615,9 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
     if cfg.smoothing_grid.is_empty() || cfg.smoothing_grid.iter().any(|a| !(0.0..1.0).contains(a)) {
         bail!("smoothing_grid must not be empty and hold values in [0, 1)");
     }
+    if cfg.peak_grid.is_empty() {
+        bail!("peak_grid must not be empty ([0] = no peak picking)");
+    }
     let per_gesture = |cur: &mut (f64, DeciderConfig<GESTURES>)| {
         for g in (0..GESTURES).filter(|_| cfg.per_gesture_thresholds) {
             let mut d = cur.1;
@@ -621,16 +631,19 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
         }
     };
     let combos = cfg.refractory_grid.iter().flat_map(|&r| {
-        cfg.delay_grid
-            .iter()
-            .flat_map(move |&d| cfg.smoothing_grid.iter().map(move |&a| (r, d, a)))
+        cfg.delay_grid.iter().flat_map(move |&d| {
+            cfg.smoothing_grid
+                .iter()
+                .flat_map(move |&a| cfg.peak_grid.iter().map(move |&p| (r, d, a, p)))
+        })
     });
     let mut common = Vec::new();
-    for (r, delay, smoothing) in combos {
+    for (r, delay, smoothing, peak_frames) in combos {
         let mut d = DeciderConfig {
             refractory_frames: r,
             delay_frames: delay,
             smoothing,
+            peak_frames,
             gesture_refractory_frames: [0; GESTURES],
             ..base
         };
@@ -672,6 +685,7 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
     model.manifest.refractory_frames = best.1.refractory_frames;
     model.manifest.delay_frames = best.1.delay_frames;
     model.manifest.smoothing = best.1.smoothing;
+    model.manifest.peak_frames = best.1.peak_frames;
     model.manifest.gesture_refractory_frames = best.1.gesture_refractory_frames.to_vec();
     model.manifest.validation_macro_f1 = best.0;
     Ok(())

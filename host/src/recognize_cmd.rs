@@ -526,6 +526,13 @@ pub fn trained_vectors(a: &TrainedVectorsArgs) -> Result<()> {
             recog::MAX_ENSEMBLE
         );
     }
+    if model.manifest.peak_frames != 0 {
+        bail!(
+            "{}: the model decides with peak picking ({} frames), which the board vector format does not carry",
+            a.model.display(),
+            model.manifest.peak_frames
+        );
+    }
     let subjects = parse_subjects(&a.subjects)?;
     let mut seqs = load(&a.msrc12, &subjects)?;
     seqs.truncate(a.sequences);

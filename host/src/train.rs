@@ -150,6 +150,10 @@ pub struct TrainConfig {
     /// Score smoothing factors tried on the validation subjects (`[0]`: off; see
     /// `DeciderConfig::smoothing`).
     pub smoothing_grid: Vec<f32>,
+    /// Peak-picking bounds tried on the validation subjects, frames (`[0]`: off, the default;
+    /// see `DeciderConfig::peak_frames`: decide at the score's peak, at most this many frames
+    /// after the threshold crossing). Must not be empty.
+    pub peak_grid: Vec<u32>,
     /// Per-gesture refractory periods tried on the validation subjects, frames (empty: none).
     pub gesture_refractory_grid: Vec<u32>,
     /// Staggered gate copies used to cut *training* windows (0: as many as the gate's
@@ -168,6 +172,20 @@ pub struct TrainConfig {
     /// model trains; member `m` draws its initialisation and samples from network index
     /// `k + 64·m`. Costs `ensemble` times the training and the per-window inference.
     pub ensemble: usize,
+    /// Mirror augmentation: every fitting sequence whose action points are all of these
+    /// gestures (MSRC-12 numbers 1..=12, G1 = 1) is added again as its mirror image
+    /// ([`crate::features::mirror_features`]: left and right swapped in the torso frame), with
+    /// the same tags. Meant for gestures that are their own mirror image (both arms alike);
+    /// a one-handed gesture's mirror image is another movement (empty: none, the default).
+    pub mirror_gestures: Vec<u8>,
+    /// Shaped stroke targets: a window ending `d` frames (1 to `soft_margin`) outside a tag's
+    /// stroke labels (`stroke_before`, `stroke_after`) is a partial positive of that gesture's
+    /// network with target `1 − d/(soft_margin + 1)` (cross-entropy on the soft target, weighted
+    /// between the positive and the negative class weight), instead of a plain negative; every
+    /// such window joins that network's training samples. Other networks still see it as a
+    /// negative (0 = off, binary stroke labels, the default). Adam only: the thesis optimiser
+    /// trains on binary targets.
+    pub soft_margin: usize,
 }
 
 impl Default for TrainConfig {
@@ -242,11 +260,14 @@ impl TrainConfig {
             refit: true,
             per_gesture_thresholds: true,
             smoothing_grid: vec![0.0, 0.5, 0.7, 0.8, 0.9],
+            peak_grid: vec![0],
             gesture_refractory_grid: vec![0, 20, 30, 45, 60, 90],
             train_interleave: 0,
             time_warp: Vec::new(),
             weight_averaging: 0.0,
             ensemble: 1,
+            mirror_gestures: Vec::new(),
+            soft_margin: 0,
         }
     }
 
@@ -361,6 +382,18 @@ impl TrainConfig {
         if !(1..=max).contains(&c.ensemble) {
             bail!("ensemble {}: expected 1 to {max} network sets", c.ensemble);
         }
+        if let Some(g) = c
+            .mirror_gestures
+            .iter()
+            .find(|&&g| !(1..=GESTURES).contains(&(g as usize)))
+        {
+            bail!(
+                "mirror_gestures: gesture {g} is not an MSRC-12 gesture number (1 to {GESTURES})"
+            );
+        }
+        if c.peak_grid.is_empty() {
+            bail!("peak_grid must not be empty ([0] = no peak picking)");
+        }
         Ok(c)
     }
 }
@@ -463,10 +496,33 @@ pub fn time_warp(seq: &Sequence, speed: f32) -> Sequence {
     }
 }
 
-/// The fitting sequences and, for each [`TrainConfig::time_warp`] speed, their resampled
-/// copies.
+/// The mirror image of a sequence (every frame by [`crate::features::mirror_features`], gaps
+/// stay gaps, the same tags).
+pub fn mirror(seq: &Sequence) -> Sequence {
+    Sequence {
+        name: format!("{}@mirror", seq.name),
+        subject: seq.subject,
+        frames: seq
+            .frames
+            .iter()
+            .map(|f| f.as_ref().map(crate::features::mirror_features))
+            .collect(),
+        tags: seq.tags.clone(),
+    }
+}
+
+/// The fitting sequences; the mirror images of those whose tags are all in
+/// [`TrainConfig::mirror_gestures`] (and that have a tag); and, for each
+/// [`TrainConfig::time_warp`] speed, resampled copies of the originals.
 pub fn augment(seqs: &[Sequence], cfg: &TrainConfig) -> Vec<Sequence> {
     let mut out = seqs.to_vec();
+    let mirrored = |s: &&Sequence| {
+        !s.tags.is_empty()
+            && s.tags
+                .iter()
+                .all(|t| cfg.mirror_gestures.contains(&(t.gesture + 1)))
+    };
+    out.extend(seqs.iter().filter(mirrored).map(mirror));
     for &speed in &cfg.time_warp {
         out.extend(seqs.iter().map(|s| time_warp(s, speed)));
     }
@@ -482,6 +538,9 @@ pub struct Labels {
     pub preparation: Vec<bool>,
     /// Retraction frames.
     pub retraction: Vec<bool>,
+    /// Shaped target near a stroke (see [`TrainConfig::soft_margin`]): the gesture and a value
+    /// in (0, 1), on frames within the margin outside its stroke labels.
+    pub soft: Vec<Option<(u8, f32)>>,
 }
 
 /// Stroke, preparation and retraction labels from the action points, the hands' speed and the
@@ -494,6 +553,7 @@ pub fn label(seq: &Sequence, cfg: &TrainConfig) -> Labels {
         stroke: vec![None; n],
         preparation: vec![false; n],
         retraction: vec![false; n],
+        soft: vec![None; n],
     };
     let mut starts = Vec::new();
     for t in &seq.tags {
@@ -503,6 +563,22 @@ pub fn label(seq: &Sequence, cfg: &TrainConfig) -> Labels {
             *s = Some(t.gesture);
         }
         starts.push((a, b));
+    }
+    let m = cfg.soft_margin;
+    for t in &seq.tags {
+        let a = t.frame.saturating_sub(cfg.stroke_before);
+        let b = t.frame + cfg.stroke_after;
+        let lo = a.saturating_sub(m);
+        for k in lo..(b + m + 1).min(n) {
+            let d = if k < a { a - k } else { k.saturating_sub(b) };
+            if d == 0 || l.stroke[k].is_some() {
+                continue;
+            }
+            let v = 1.0 - d as f32 / (m as f32 + 1.0);
+            if l.soft[k].is_none_or(|(g, o)| g != t.gesture || o < v) {
+                l.soft[k] = Some((t.gesture, v));
+            }
+        }
     }
     // hands (features 9..15) and their speed (25..31)
     let hands = |f: &[f32; FULL]| -> [f32; 6] { core::array::from_fn(|k| f[9 + k]) };
@@ -600,6 +676,8 @@ pub struct Samples {
     pub preparation: Vec<bool>,
     /// Retraction per sample.
     pub retraction: Vec<bool>,
+    /// Shaped stroke target per sample (see [`Labels::soft`]).
+    pub soft: Vec<Option<(u8, f32)>>,
 }
 
 impl Samples {
@@ -620,6 +698,17 @@ impl Samples {
             Role::Gesture { gesture, .. } => self.stroke[i] == Some(gesture),
             Role::Preparation => self.preparation[i],
             Role::Retraction => self.retraction[i],
+        }
+    }
+    /// The target value of sample `i` for a network of `role`: 1 for a positive, the shaped
+    /// value near a stroke of the role's gesture, else 0.
+    pub fn target_value(&self, i: usize, role: Role) -> f32 {
+        if self.target(i, role) {
+            return 1.0;
+        }
+        match (role, self.soft.get(i).copied().flatten()) {
+            (Role::Gesture { gesture, .. }, Some((g, v))) if g == gesture => v,
+            _ => 0.0,
         }
     }
 }
@@ -671,6 +760,7 @@ pub fn windows<const F: usize, const I: usize>(
                         s.stroke.push(labels.stroke[t]);
                         s.preparation.push(labels.preparation[t]);
                         s.retraction.push(labels.retraction[t]);
+                        s.soft.push(labels.soft[t]);
                     }
                 }
             }
@@ -833,7 +923,8 @@ pub struct Curve {
 /// sample of another gesture) or a random `hard` of them when `hard > 0`, and random other
 /// negatives up to `negatives` in all.
 fn pick(s: &Samples, role: Role, negatives: usize, hard: usize, rng: &mut Pcg32) -> Vec<usize> {
-    let (mut pos, rest): (Vec<usize>, Vec<usize>) = (0..s.len()).partition(|&i| s.target(i, role));
+    let (mut pos, rest): (Vec<usize>, Vec<usize>) =
+        (0..s.len()).partition(|&i| s.target_value(i, role) > 0.0);
     let (mut hard_neg, mut neg): (Vec<usize>, Vec<usize>) =
         rest.into_iter().partition(|&i| s.stroke[i].is_some());
     if hard > 0 {
@@ -872,7 +963,12 @@ fn mean_loss(net: &TrainNet, s: &Samples, idx: &[usize], role: Role, ce: bool, w
     for &i in idx {
         let y = net.forward(s.row(i), &mut sc);
         let t = s.target(i, role);
-        if ce {
+        let tv = s.target_value(i, role);
+        if ce && !t && tv > 0.0 {
+            let (w, l) = soft_loss(y, tv, w_pos);
+            tot += (w * l) as f64;
+            wsum += w as f64;
+        } else if ce {
             let w = if t { w_pos } else { 1.0 };
             let p = if t { y } else { 1.0 - y };
             tot += (w * -(p.max(1e-7)).ln()) as f64;
@@ -884,6 +980,14 @@ fn mean_loss(net: &TrainNet, s: &Samples, idx: &[usize], role: Role, ce: bool, w
         }
     }
     (tot / wsum.max(1.0)) as f32
+}
+
+/// Weight and cross-entropy of a shaped target `t` in (0, 1): the weight is between the
+/// negative class weight 1 and `w_pos` in proportion to `t`.
+fn soft_loss(y: f32, t: f32, w_pos: f32) -> (f32, f32) {
+    let w = t * w_pos + (1.0 - t);
+    let l = -(t * y.max(1e-7).ln() + (1.0 - t) * (1.0 - y).max(1e-7).ln());
+    (w, l)
 }
 
 /// Trains one network for `role` on `train`, validating on `val`.
@@ -1004,10 +1108,17 @@ pub fn train_one(
                         };
                         let y = net.forward(x, &mut sc);
                         let t = train.target(i, role);
-                        let w = if t { w_pos } else { 1.0 };
-                        let tv = if t { 1.0 } else { 0.0 };
-                        let p = if t { y } else { 1.0 - y };
-                        tot += (w * -(p.max(1e-7)).ln()) as f64;
+                        let soft = train.target_value(i, role);
+                        let (w, tv) = if !t && soft > 0.0 {
+                            let (w, l) = soft_loss(y, soft, w_pos);
+                            tot += (w * l) as f64;
+                            (w, soft)
+                        } else {
+                            let w = if t { w_pos } else { 1.0 };
+                            let p = if t { y } else { 1.0 - y };
+                            tot += (w * -(p.max(1e-7)).ln()) as f64;
+                            (w, if t { 1.0 } else { 0.0 })
+                        };
                         wsum += w as f64;
                         bw += w;
                         net.backward(x, &mut sc, w * (y - tv), &mut g);
@@ -1277,6 +1388,116 @@ mod tests {
             ..TrainConfig::better()
         };
         assert_eq!(augment(&[seq], &cfg).len(), 3);
+    }
+
+    #[test]
+    fn mirror_augmentation_adds_mirrored_copies_of_the_chosen_gestures() {
+        let mut seq = toy_seq(); // one tag of G3 (index 2)
+        seq.frames[5] = None;
+        seq.frames[30].as_mut().unwrap()[9..15].copy_from_slice(&[0.5, 0.2, 0.1, 0.3, -0.4, 0.6]);
+        let mut other = toy_seq();
+        other.tags[0].gesture = 7; // G8
+        let cfg = |g: Vec<u8>| TrainConfig {
+            mirror_gestures: g,
+            ..TrainConfig::better()
+        };
+        let out = augment(&[seq.clone(), other.clone()], &cfg(vec![3, 11]));
+        assert_eq!(out.len(), 3, "only the G3 sequence is mirrored");
+        let m = &out[2];
+        assert_eq!((m.tags.clone(), m.subject), (seq.tags.clone(), seq.subject));
+        assert!(m.frames[5].is_none(), "a gap stays a gap");
+        // the hands swap and their left components change sign
+        assert_eq!(
+            &m.frames[30].unwrap()[9..15],
+            &[0.3, 0.4, 0.6, 0.5, -0.2, 0.1]
+        );
+        assert_eq!(augment(&[seq.clone(), other], &cfg(vec![])).len(), 2);
+        let mut untagged = seq;
+        untagged.tags.clear();
+        assert_eq!(augment(&[untagged], &cfg(vec![3])).len(), 1);
+        // the field parses; a gesture number outside 1..=12 is refused with a clear error
+        let c = TrainConfig::from_toml("mirror_gestures = [1, 5, 11]").unwrap();
+        assert_eq!(c.mirror_gestures, vec![1, 5, 11]);
+        assert!(TrainConfig::better().mirror_gestures.is_empty());
+        for bad in ["mirror_gestures = [0]", "mirror_gestures = [13]"] {
+            let e = TrainConfig::from_toml(bad).unwrap_err().to_string();
+            assert!(e.contains("mirror_gestures"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn soft_targets_fall_off_outside_the_stroke() {
+        let seq = toy_seq(); // G3 tag at 30: stroke labels 24..=33
+        let cfg = TrainConfig {
+            soft_margin: 3,
+            ..TrainConfig::better()
+        };
+        let l = label(&seq, &cfg);
+        let soft: Vec<(usize, f32)> = (0..60)
+            .filter_map(|t| l.soft[t].map(|(g, v)| (assert_eq!(g, 2), (t, v)).1))
+            .collect();
+        assert_eq!(
+            soft,
+            [
+                (21, 0.25),
+                (22, 0.5),
+                (23, 0.75),
+                (34, 0.75),
+                (35, 0.5),
+                (36, 0.25)
+            ]
+        );
+        assert!(l.stroke[24] == Some(2) && l.soft[24].is_none());
+        assert!(
+            label(&seq, &TrainConfig::better())
+                .soft
+                .iter()
+                .all(Option::is_none)
+        );
+        // samples: the shaped value for the tag's gesture only; a positive stays 1
+        let mut s = Samples {
+            dim: 1,
+            ..Samples::default()
+        };
+        for t in [22, 30, 50] {
+            s.x.push(0.0);
+            s.stroke.push(l.stroke[t]);
+            s.preparation.push(false);
+            s.retraction.push(false);
+            s.soft.push(l.soft[t]);
+        }
+        let g = |gesture| Role::Gesture {
+            gesture,
+            hand: gesticam_core::gestures::Hand::Body,
+        };
+        let v = |r| (0..3).map(|i| s.target_value(i, r)).collect::<Vec<_>>();
+        assert_eq!(v(g(2)), [0.5, 1.0, 0.0]);
+        assert_eq!(v(g(0)), [0.0, 0.0, 0.0]);
+        assert_eq!(v(Role::Preparation), [0.0, 0.0, 0.0]);
+        // the partial positive joins the gesture's samples even with no random negatives
+        let mut rng = Pcg32::seed_from_u64(1);
+        assert_eq!(pick(&s, g(2), 0, 0, &mut rng), [0, 1]);
+        // the loss of a shaped target is smallest at the target, its weight in between
+        let (w, at) = soft_loss(0.5, 0.5, 9.0);
+        assert_eq!(w, 5.0);
+        assert!(soft_loss(0.2, 0.5, 9.0).1 > at && soft_loss(0.8, 0.5, 9.0).1 > at);
+        assert_eq!(
+            TrainConfig::from_toml("soft_margin = 9")
+                .unwrap()
+                .soft_margin,
+            9
+        );
+        assert_eq!(TrainConfig::better().peak_grid, [0]);
+        let c = TrainConfig::from_toml("peak_grid = [0, 18]").unwrap();
+        assert_eq!(c.peak_grid, [0, 18]);
+        let e = TrainConfig::from_toml("peak_grid = []")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("peak_grid"), "{e}");
+        let e = TrainConfig::from_toml("soft_margin = -1")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("soft_margin"), "{e}");
     }
 
     #[test]

@@ -424,6 +424,7 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
                     if fixed { 0 } else { 3 * g as u32 }
                 }),
                 smoothing: if fixed { 0.0 } else { 0.5 },
+                peak_frames: 0,
             },
             ensemble: 1,
         };
@@ -449,6 +450,7 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
             delay_frames: 0,
             gesture_refractory_frames: [0; recog::GESTURES],
             smoothing: 0.0,
+            peak_frames: 0,
         },
         ensemble: 1,
     };

@@ -547,6 +547,35 @@ mod tests {
     const FILE: &[u8] = include_bytes!("../../../tests/vectors/core.gcv");
 
     #[test]
+    fn a_peak_picking_decider_is_refused_not_dropped() {
+        use crate::gestures::{DeciderConfig, HandRule, PoseNorm};
+        let settings = |peak_frames| recog::RecogSettings {
+            fixed: false,
+            gate: crate::gate::GateConfig::default(),
+            norm: PoseNorm::IDENTITY,
+            decider: DeciderConfig {
+                threshold: [0.5; recog::GESTURES],
+                refractory_frames: 5,
+                use_phase: false,
+                rule: [HandRule::Either; recog::GESTURES],
+                delay_frames: 0,
+                gesture_refractory_frames: [0; recog::GESTURES],
+                smoothing: 0.0,
+                peak_frames,
+            },
+            ensemble: 1,
+        };
+        let mut buf = std::vec![0u8; 1 << 12];
+        let mut w = Writer::new(&mut buf);
+        assert!(recog::encode_gestures(&mut w, &settings(0), &[], &[]).is_ok());
+        let mut w = Writer::new(&mut buf);
+        assert_eq!(
+            recog::encode_gestures(&mut w, &settings(9), &[], &[]),
+            Err(VectorError::BadInput)
+        );
+    }
+
+    #[test]
     fn committed_vectors_recompute_identically() {
         let f = VectorFile::parse(FILE).unwrap();
         assert!(!f.is_empty());

@@ -12,7 +12,8 @@
 //!   1 int16), gate (lower, upper f32; idle, min interval, interleave u32), standardisation (`FEATURES`
 //!   means, `FEATURES` reciprocal deviations), decider (`GESTURES` thresholds f32, refractory
 //!   u32, delay u32, use-phase u8, `GESTURES` hand-rule bytes, `GESTURES` per-gesture refractory
-//!   u32, smoothing f32), the ensemble size `e` (u8, 1 to [`MAX_ENSEMBLE`]), `m` u32 networks
+//!   u32, smoothing f32; peak picking is not carried: encoding a decider with `peak_frames`
+//!   other than 0 fails with `BadInput`), the ensemble size `e` (u8, 1 to [`MAX_ENSEMBLE`]), `m` u32 networks
 //!   each `(role kind u8, gesture u8, hand u8, blob)` — role-major: each run of `e` consecutive
 //!   networks is one role's ensemble ([`crate::mlp::Mean`]) and must name one role — then `t`
 //!   u32 frames each `present u8` then (if 1) `FEATURES` f32.
@@ -135,6 +136,10 @@ pub fn encode_gestures(
     nets: &[(Role, &[u8])],
     frames: &[Option<[f32; FEATURES]>],
 ) -> Result<(), VectorError> {
+    if s.decider.peak_frames != 0 {
+        // not in this vector format: the board would run without peak picking
+        return Err(VectorError::BadInput);
+    }
     w.u8(u8::from(s.fixed))?;
     w.f32s(&[s.gate.lower, s.gate.upper])?;
     w.u32(s.gate.idle_frames)?;
@@ -343,6 +348,7 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
                 delay_frames,
                 gesture_refractory_frames,
                 smoothing,
+                peak_frames: 0,
             },
             ensemble,
         },
