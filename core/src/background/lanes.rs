@@ -19,15 +19,18 @@
 
 use super::{Kernel, MASK_BACKGROUND, MASK_FOREGROUND, MASK_SHADOW, rho_q16};
 
-/// One pixel's update written without branches (every choice a select), so that a loop of it
-/// over the lanes of a tile has a straight-line body.
+/// What [`Kernel::lane`] gives for one pixel.
 struct Lane<const K: usize, const M: usize> {
+    /// The updated modes.
     modes: [[u16; M]; K],
+    /// Within `T_b` of a background mode.
     background: bool,
-    /// The update needs one of the per-pixel update's divisions: `modes` is not valid.
+    /// The renormalisation needs the per-pixel update's division: `modes` is not valid, the
+    /// caller redoes the pixel with [`Kernel::general`].
     rare: bool,
     /// Modes in use after the update.
     n: u32,
+    /// The squared Mahalanobis distance (Q4) to the nearest background mode (with `PROB`).
     best_m_q4: u32,
 }
 
@@ -50,6 +53,9 @@ fn scale_q16(rho: u32, d: i32) -> i32 {
 }
 
 impl Kernel<'_> {
+    /// One pixel's whole update ([`Kernel::general`]'s steps in its order) written without
+    /// branches: every choice a select over all `K` modes, so that a loop of it over the lanes
+    /// of a tile has a straight-line body.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)] // k indexes modes and is compared with the owner
     fn lane<const K: usize, const C: usize, const M: usize, const PROB: bool>(
