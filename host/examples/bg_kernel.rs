@@ -4,7 +4,7 @@
 //! `valgrind --tool=callgrind --toggle-collect=*steady_updates*` (a build without AVX-512, which
 //! valgrind cannot decode) it counts instructions per pixel of the steady state (20 frames after
 //! 100 frames of learning).
-//! Arguments: a CDnet `input` folder, `host` or `board`, optionally `static` (the first frame
+//! Arguments: a CDnet `input` folder, `host`, `host5` or `board`, optionally `static` (the first frame
 //! again and again: every pixel settles to one mode, the fast path) or any other word, and
 //! optionally `pixel` (the host configuration pixel by pixel, `L = 1`, instead of its tiles).
 use gesticam_core::background::{BackgroundModel, BackgroundParams};
@@ -76,7 +76,7 @@ fn run<const K: usize, const C: usize, const L: usize>(frames: &[YuyvImage]) {
 
 fn main() {
     let dir = std::env::args().nth(1).expect("input folder");
-    let host = std::env::args().nth(2).as_deref() != Some("board");
+    let kind = std::env::args().nth(2).unwrap_or_default();
     let files = gesticam_host::frames::image_files(std::path::Path::new(&dir)).unwrap();
     // BG_FIRST: the first frame to load (default 0); 120 frames from there
     let first: usize = std::env::var("BG_FIRST")
@@ -91,11 +91,15 @@ fn main() {
         let first = frames[0].clone();
         frames.iter_mut().for_each(|f| *f = first.clone());
     }
-    // the host and board configurations' layouts (HostBackground, BoardBackground); `pixel`
-    // as a fourth argument runs the host configuration pixel by pixel (L = 1)
-    match (host, std::env::args().nth(4).as_deref() == Some("pixel")) {
-        (true, false) => run::<5, 3, 8>(&frames),
-        (true, true) => run::<5, 3, 1>(&frames),
-        _ => run::<2, 1, 1>(&frames),
+    // the configurations' layouts (HostBackground, HostBackground5, BoardBackground); `pixel`
+    // as a fourth argument runs a host configuration pixel by pixel (L = 1)
+    let pixel = std::env::args().nth(4).as_deref() == Some("pixel");
+    match (kind.as_str(), pixel) {
+        ("host", false) => run::<3, 3, 8>(&frames),
+        ("host", true) => run::<3, 3, 1>(&frames),
+        ("host5", false) => run::<5, 3, 8>(&frames),
+        ("host5", true) => run::<5, 3, 1>(&frames),
+        ("board", _) => run::<2, 1, 1>(&frames),
+        _ => panic!("the second argument is host, host5 or board"),
     }
 }
