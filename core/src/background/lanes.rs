@@ -337,6 +337,107 @@ impl Kernel<'_> {
         Some(slow)
     }
 
+    /// A tile in which no lane uses more than two modes and every lane's first mode owns its
+    /// pixel (the commonest busy tile: a background mode and a fading one): the per-pixel update
+    /// for exactly that case on all lanes at once — the owner is mode 0, so nothing is searched,
+    /// created or re-sorted; mode 1 decays and may be pruned; the two are renormalised. `None`
+    /// (and the tile untouched) when a lane is not such a case or needs the renormalisation's
+    /// division, or when `K < 3`; the caller then runs [`Kernel::tile_prefix`].
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // l indexes several parallel arrays
+    pub(super) fn tile_pair<
+        const K: usize,
+        const C: usize,
+        const M: usize,
+        const L: usize,
+        const PROB: bool,
+    >(
+        &self,
+        tile: &mut [[[u16; L]; M]; K],
+        x: &[[u32; L]; C],
+        mask: &mut [u8; L],
+        prob: &mut [u8; L],
+    ) -> Option<u32> {
+        let view = tile.first_chunk_mut::<3>()?;
+        let fx = self.fx;
+        let (alpha, prune) = (self.alpha_q16, self.prune_q16);
+        let mut out0 = [[0u16; L]; M];
+        let mut w1_out = [0u16; L];
+        let mut n = [0u8; L];
+        let mut all = true;
+        for l in 0..L {
+            let w0 = view[0][0][l] as u32;
+            let w1 = view[1][0][l] as u32;
+            let var = view[0][1][l] as u32;
+            let mut d2_q8 = 0u32;
+            for c in 0..C {
+                let d = x[c][l].abs_diff(view[0][2 + c][l] as u32) >> 4;
+                d2_q8 += d * d;
+            }
+            let d2_q12 = d2_q8 << 4;
+            let owned = (w0 != 0) & (d2_q12 < fx.tg_q4 * var);
+            // the owner's weight, ρ, mean and variance
+            let w0n = (w0 - ((w0 * alpha + 32768) >> 16)).saturating_sub(prune) + alpha;
+            let rho = rho_q16(alpha, w0n);
+            for c in 0..C {
+                let mu = view[0][2 + c][l];
+                out0[2 + c][l] = (mu as i32 + scale_q16(rho, x[c][l] as i32 - mu as i32)) as u16;
+            }
+            let nv = var as i32 + scale_q16(rho, d2_q8 as i32 - var as i32);
+            out0[1][l] = nv.max(fx.var_min_q8 as i32).min(fx.var_max_q8 as i32) as u16;
+            // mode 1 decays, and is pruned below α·c_T
+            let w0c = w0n.min(65535);
+            let w1d = ((w1 - ((w1 * alpha + 32768) >> 16)).saturating_sub(prune)).min(65535);
+            let keep1 = (w1 != 0) & (w1d >= prune.max(1));
+            let w1n = if keep1 { w1d } else { 0 };
+            let total = w0c + w1n;
+            let d = 65535 - total as i32;
+            let needed = total != 65535;
+            let scale = |w: u32| {
+                let wv = w as i32;
+                (wv + ((wv * d.clamp(-256, 256) + 32767) >> 16)).clamp(1, 65535) as u32
+            };
+            out0[0][l] = if needed { scale(w0c) } else { w0c } as u16;
+            w1_out[l] = if needed & keep1 { scale(w1n) } else { w1n } as u16;
+            n[l] = 1 + keep1 as u8;
+            all &= owned & (!needed | (d.unsigned_abs() <= 256));
+            mask[l] = if d2_q12 < fx.tb_q4 * var {
+                MASK_BACKGROUND
+            } else {
+                MASK_FOREGROUND
+            };
+            if PROB {
+                prob[l] = self.lut[((d2_q12 / var.max(1)) >> 2).min(255) as usize];
+            }
+        }
+        if !all {
+            return None;
+        }
+        view[0] = out0;
+        view[1][0] = w1_out;
+        if self.detect_shadows {
+            for l in 0..L {
+                if mask[l] != MASK_FOREGROUND {
+                    continue;
+                }
+                let mut px = [[0u16; M]; 3];
+                for k in 0..3 {
+                    for f in 0..M {
+                        px[k][f] = view[k][f][l];
+                    }
+                }
+                let mut xl = [0u32; C];
+                for c in 0..C {
+                    xl[c] = x[c][l];
+                }
+                if self.is_shadow::<3, C, M>(&px, n[l] as usize, &xl) {
+                    mask[l] = MASK_SHADOW;
+                }
+            }
+        }
+        Some(0)
+    }
+
     /// Updates the `L` pixels of `tile` (mode `k`, field `f`, lane `l` at `tile[k][f][l]`) with
     /// features `x[c][l]`, writes their mask values and (with `PROB`) probabilities, and returns
     /// how many lanes went through the per-pixel update.

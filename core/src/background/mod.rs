@@ -581,7 +581,11 @@ impl Kernel<'_> {
                         .count();
                     let done = match used + 1 {
                         1 | 2 => self.tile_single::<K, C, M, L, PROB>(tile, &x, out, pout),
-                        3 => self.tile_prefix::<3, K, C, M, L, PROB>(tile, &x, out, pout),
+                        3 => self
+                            .tile_pair::<K, C, M, L, PROB>(tile, &x, out, pout)
+                            .or_else(|| {
+                                self.tile_prefix::<3, K, C, M, L, PROB>(tile, &x, out, pout)
+                            }),
                         4 => self.tile_prefix::<4, K, C, M, L, PROB>(tile, &x, out, pout),
                         _ => None,
                     };
@@ -1209,7 +1213,7 @@ mod tests {
         let mut rng = rand_pcg::Pcg32::seed_from_u64(seed);
         let lut = chi2_cdf_lut(C);
         let mut rare = 0u32;
-        let mut ran = [0u32; 5];
+        let mut ran = [0u32; 6];
         for trial in 0..3000u32 {
             let p = BackgroundParams {
                 detect_shadows: trial % 2 == 0,
@@ -1231,9 +1235,31 @@ mod tests {
                         m[0] = 0;
                     }
                 }
+                // a calm tile: a heavy mode 0 that owns every pixel, a fading mode 1 or none
+                let calm = trial % 4 == 1;
+                if calm {
+                    // weights summing to about one, as the update leaves them
+                    px[l] = [[0u16; M]; K];
+                    let w1 = if K > 1 && rng.next_u32().is_multiple_of(2) {
+                        1 + (rng.next_u32() % 3000) as u16
+                    } else {
+                        0
+                    };
+                    px[l][0][0] = 65535 - w1 - (rng.next_u32() % 100) as u16;
+                    if w1 > 0 {
+                        px[l][1] = [w1; M];
+                        px[l][1][1] = 1024 + (rng.next_u32() % 8000) as u16;
+                    }
+                    px[l][0][1] = 2048 + (rng.next_u32() % 8000) as u16;
+                    for c in 0..C {
+                        px[l][0][2 + c] = (rng.next_u32() % 65280) as u16;
+                    }
+                }
                 for c in 0..C {
-                    let near = px[l][0][2 + c] as i32 + (rng.next_u32() % 3000) as i32 - 1500;
-                    x[c][l] = if rng.next_u32() % 4 == 0 {
+                    let spread = if calm { 600 } else { 3000 };
+                    let near = px[l][0][2 + c] as i32 + (rng.next_u32() % spread) as i32
+                        - spread as i32 / 2;
+                    x[c][l] = if !calm && rng.next_u32() % 4 == 0 {
                         rng.next_u32() % 256
                     } else {
                         (near.clamp(0, 65280) >> 8) as u32
@@ -1257,10 +1283,11 @@ mod tests {
                 }
                 expect_out[l] = k.general::<K, C, M, true>(&mut expect[l], &xl);
             }
-            let views: [TileRun<K, C, M, L>; 5] = [
+            let views: [TileRun<K, C, M, L>; 6] = [
                 |k, t, x, m, p| Some(k.tile::<K, C, M, L, true>(t, x, m, p)),
                 |k, t, x, m, p| k.tile_single::<K, C, M, L, true>(t, x, m, p),
                 |k, t, x, m, p| k.tile_prefix::<2, K, C, M, L, true>(t, x, m, p),
+                |k, t, x, m, p| k.tile_pair::<K, C, M, L, true>(t, x, m, p),
                 |k, t, x, m, p| k.tile_prefix::<3, K, C, M, L, true>(t, x, m, p),
                 |k, t, x, m, p| k.tile_prefix::<4, K, C, M, L, true>(t, x, m, p),
             ];
@@ -1271,7 +1298,7 @@ mod tests {
             let garbage = (0..L).any(|l| px[l].iter().skip_while(|m| m[0] != 0).any(|m| m[0] != 0));
             for (v, run) in views.iter().enumerate() {
                 // a view of J modes (v ≥ 1) applies when every lane uses fewer than J
-                let j = [K, 2, 2, 3, 4][v];
+                let j = [K, 2, 2, 3, 3, 4][v];
                 if v > 0 && (max_n >= j || garbage) {
                     continue;
                 }
@@ -1302,7 +1329,7 @@ mod tests {
         assert!(rare > 0, "the per-pixel fallback was exercised");
         // every view that exists for this K ran on some tiles
         for (v, &r) in ran.iter().enumerate() {
-            let j = [K, 2, 2, 3, 4][v];
+            let j = [K, 2, 2, 3, 3, 4][v];
             assert!(j > K || r > 50, "view {v} ran on {r} tiles");
         }
     }
