@@ -6,8 +6,9 @@
 //! (AVX2 / AVX-512 with the native host build): a pixel with five modes costs what its tile's
 //! other pixels cost, with no branch on the number of modes, the owner or the sort order.
 //! [`Kernel::tile_single`] does the same for the per-pixel fast path on tiles whose pixels use
-//! at most one mode, and [`Kernel::tile_prefix`] runs the update on only as many modes as a
-//! tile's pixels use, plus one.
+//! at most one mode, [`Kernel::tile_pair`] for tiles of two-mode pixels owned by their first
+//! mode, and [`Kernel::tile_prefix`] runs the update on only as many modes as a tile's pixels
+//! use, plus one.
 //!
 //! Guarantee: after any of them every lane holds exactly the state, mask value and probability
 //! that the per-pixel update [`Kernel::pixel`] gives for that pixel, on any stored state (tests
