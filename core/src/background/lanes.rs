@@ -18,7 +18,9 @@
 //! before the tile's update. Shadows are tested lane by
 //! lane on foreground lanes; the probability image's divisions are lane by lane.
 
-use super::{Kernel, MASK_BACKGROUND, MASK_FOREGROUND, MASK_SHADOW, rho_q16};
+use super::{
+    Fixed, Kernel, MASK_BACKGROUND, MASK_FOREGROUND, MASK_SHADOW, first_order_scale, rho_q16,
+};
 
 /// What [`Kernel::lane`] gives for one pixel.
 struct Lane<const K: usize, const M: usize> {
@@ -51,6 +53,50 @@ fn scale_q16(rho: u32, d: i32) -> i32 {
     } else {
         (neg as i32).wrapping_neg()
     }
+}
+
+/// Lane `l` of a tile (or of a view of its first `J` modes) as one pixel's modes.
+#[inline(always)]
+pub(super) fn gather<const J: usize, const M: usize, const L: usize>(
+    tile: &[[[u16; L]; M]; J],
+    l: usize,
+) -> [[u16; M]; J] {
+    // l < L at every caller (a lane index)
+    core::array::from_fn(|k| core::array::from_fn(|f| tile[k][f][l]))
+}
+
+/// Writes one pixel's modes back into lane `l` of a tile.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // k, f index both arrays
+pub(super) fn scatter<const J: usize, const M: usize, const L: usize>(
+    tile: &mut [[[u16; L]; M]; J],
+    l: usize,
+    px: &[[u16; M]; J],
+) {
+    for k in 0..J {
+        for f in 0..M {
+            tile[k][f][l] = px[k][f];
+        }
+    }
+}
+
+/// Lane `l`'s feature.
+#[inline(always)]
+fn feature_of<const C: usize, const L: usize>(x: &[[u32; L]; C], l: usize) -> [u32; C] {
+    core::array::from_fn(|c| x[c][l])
+}
+
+/// The owner's mean channel moved by ρ towards the feature `x` (both Q8).
+#[inline(always)]
+fn moved_mean(rho: u32, mean: u32, x: u32) -> u32 {
+    (mean as i32 + scale_q16(rho, x as i32 - mean as i32)) as u16 as u32
+}
+
+/// The owner's variance moved by ρ towards the squared distance `d2_q8`, clamped.
+#[inline(always)]
+fn moved_var(fx: &Fixed, rho: u32, var: u32, d2_q8: u32) -> u32 {
+    let nv = var as i32 + scale_q16(rho, d2_q8 as i32 - var as i32);
+    nv.max(fx.var_min_q8 as i32).min(fx.var_max_q8 as i32) as u32
 }
 
 impl Kernel<'_> {
@@ -137,11 +183,9 @@ impl Kernel<'_> {
         let rho = rho_q16(alpha, owner_w);
         let mut rare = false;
         for c in 0..C {
-            o_mean[c] =
-                (o_mean[c] as i32 + scale_q16(rho, x[c] as i32 - o_mean[c] as i32)) as u16 as u32;
+            o_mean[c] = moved_mean(rho, o_mean[c], x[c]);
         }
-        let nv = o_var as i32 + scale_q16(rho, d2_owner as i32 - o_var as i32);
-        o_var = nv.max(fx.var_min_q8 as i32).min(fx.var_max_q8 as i32) as u32;
+        o_var = moved_var(&fx, rho, o_var, d2_owner);
         for k in 0..K {
             let s = owner == k as u32;
             var[k] = if s { o_var } else { var[k] };
@@ -202,8 +246,7 @@ impl Kernel<'_> {
         rare |= needed & (d.unsigned_abs() > 256);
         let d = d.clamp(-256, 256);
         for k in 0..K {
-            let wv = w[k] as i32;
-            let r = (wv + ((wv * d + 32767) >> 16)).clamp(1, 65535) as u32;
+            let r = first_order_scale(w[k], d);
             w[k] = if needed & ((k as u32) < n) { r } else { w[k] };
         }
 
@@ -285,11 +328,10 @@ impl Kernel<'_> {
             fast[l] = ok;
             for c in 0..C {
                 let mu = view[0][2 + c][l];
-                let moved = (mu as i32 + scale_q16(rho, x[c][l] as i32 - mu as i32)) as u16;
+                let moved = moved_mean(rho, mu as u32, x[c][l]) as u16;
                 view[0][2 + c][l] = if ok { moved } else { mu };
             }
-            let nv = var as i32 + scale_q16(rho, d2_q8 as i32 - var as i32);
-            let nv = nv.max(fx.var_min_q8 as i32).min(fx.var_max_q8 as i32) as u16;
+            let nv = moved_var(&fx, rho, var, d2_q8) as u16;
             view[0][1][l] = if ok { nv } else { var as u16 };
             view[0][0][l] = if ok { self.single_weight } else { w0 };
             mask[l] = if d2_q12 < fx.tb_q4 * var {
@@ -307,16 +349,8 @@ impl Kernel<'_> {
             if fast[l] && !(self.detect_shadows && mask[l] == MASK_FOREGROUND) {
                 continue;
             }
-            let mut px = [[0u16; M]; 2];
-            for k in 0..2 {
-                for f in 0..M {
-                    px[k][f] = view[k][f][l];
-                }
-            }
-            let mut xl = [0u32; C];
-            for c in 0..C {
-                xl[c] = x[c][l];
-            }
+            let mut px = gather(view, l);
+            let xl = feature_of(x, l);
             if fast[l] {
                 if self.is_shadow::<2, C, M>(&px, 1, &xl) {
                     mask[l] = MASK_SHADOW;
@@ -325,11 +359,7 @@ impl Kernel<'_> {
             }
             slow += 1;
             let (m, p) = self.pixel::<2, C, M, PROB>(&mut px, &xl);
-            for k in 0..2 {
-                for f in 0..M {
-                    view[k][f][l] = px[k][f];
-                }
-            }
+            scatter(view, l, &px);
             mask[l] = m;
             if PROB {
                 prob[l] = p;
@@ -381,11 +411,9 @@ impl Kernel<'_> {
             let w0n = (w0 - ((w0 * alpha + 32768) >> 16)).saturating_sub(prune) + alpha;
             let rho = rho_q16(alpha, w0n);
             for c in 0..C {
-                let mu = view[0][2 + c][l];
-                out0[2 + c][l] = (mu as i32 + scale_q16(rho, x[c][l] as i32 - mu as i32)) as u16;
+                out0[2 + c][l] = moved_mean(rho, view[0][2 + c][l] as u32, x[c][l]) as u16;
             }
-            let nv = var as i32 + scale_q16(rho, d2_q8 as i32 - var as i32);
-            out0[1][l] = nv.max(fx.var_min_q8 as i32).min(fx.var_max_q8 as i32) as u16;
+            out0[1][l] = moved_var(&fx, rho, var, d2_q8) as u16;
             // mode 1 decays, and is pruned below α·c_T
             let w0c = w0n.min(65535);
             let w1d = ((w1 - ((w1 * alpha + 32768) >> 16)).saturating_sub(prune)).min(65535);
@@ -394,10 +422,7 @@ impl Kernel<'_> {
             let total = w0c + w1n;
             let d = 65535 - total as i32;
             let needed = total != 65535;
-            let scale = |w: u32| {
-                let wv = w as i32;
-                (wv + ((wv * d.clamp(-256, 256) + 32767) >> 16)).clamp(1, 65535) as u32
-            };
+            let scale = |w: u32| first_order_scale(w, d.clamp(-256, 256));
             out0[0][l] = if needed { scale(w0c) } else { w0c } as u16;
             w1_out[l] = if needed & keep1 { scale(w1n) } else { w1n } as u16;
             n[l] = 1 + keep1 as u8;
@@ -421,16 +446,8 @@ impl Kernel<'_> {
                 if mask[l] != MASK_FOREGROUND {
                     continue;
                 }
-                let mut px = [[0u16; M]; 3];
-                for k in 0..3 {
-                    for f in 0..M {
-                        px[k][f] = view[k][f][l];
-                    }
-                }
-                let mut xl = [0u32; C];
-                for c in 0..C {
-                    xl[c] = x[c][l];
-                }
+                let px = gather(view, l);
+                let xl = feature_of(x, l);
                 if self.is_shadow::<3, C, M>(&px, n[l] as usize, &xl) {
                     mask[l] = MASK_SHADOW;
                 }
@@ -460,6 +477,7 @@ impl Kernel<'_> {
         let mut rare = [false; L];
         let mut n = [0u8; L];
         for l in 0..L {
+            // written out, not `gather`: this loop must stay straight-line for the vectoriser
             let mut px = [[0u16; M]; K];
             for k in 0..K {
                 for f in 0..M {
@@ -495,16 +513,8 @@ impl Kernel<'_> {
             if !(rare[l] || shadows && mask[l] == MASK_FOREGROUND) {
                 continue;
             }
-            let mut px = [[0u16; M]; K];
-            for k in 0..K {
-                for f in 0..M {
-                    px[k][f] = tile[k][f][l];
-                }
-            }
-            let mut xl = [0u32; C];
-            for c in 0..C {
-                xl[c] = x[c][l];
-            }
+            let mut px = gather(tile, l);
+            let xl = feature_of(x, l);
             if rare[l] {
                 // the per-pixel update from the state before this update
                 rare_lanes += 1;
@@ -513,11 +523,7 @@ impl Kernel<'_> {
                 if PROB {
                     prob[l] = p;
                 }
-                for k in 0..K {
-                    for f in 0..M {
-                        tile[k][f][l] = px[k][f];
-                    }
-                }
+                scatter(tile, l, &px);
             } else if self.is_shadow::<K, C, M>(&px, n[l] as usize, &xl) {
                 mask[l] = MASK_SHADOW;
             }

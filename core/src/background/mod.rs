@@ -462,6 +462,14 @@ fn owner_weight(w: u32, alpha: u32, prune: u32) -> u32 {
     (w - ((w * alpha + 32768) >> 16)).saturating_sub(prune) + alpha
 }
 
+/// `w + w·deficit/65535` (the first-order renormalisation of a weight whose pixel's weights sum
+/// to `65535 − deficit`), clamped to 1..=65535; `|deficit| ≤ 256` keeps the product in i32.
+#[inline(always)]
+fn first_order_scale(w: u32, deficit: i32) -> u32 {
+    let wv = w as i32;
+    (wv + ((wv * deficit + 32767) >> 16)).clamp(1, 65535) as u32
+}
+
 /// One weight of a pixel whose modes sum to `total`, renormalised to a sum of 65535. After an
 /// ordinary update the sum is short only by the pruning terms (a few LSB per mode), where the
 /// first-order scale `w + w·(65535 − total)/65535` is exact to well below one LSB and needs no
@@ -473,8 +481,7 @@ fn renormalised(w: u16, total: u32) -> u16 {
     }
     let deficit = 65535 - total as i32;
     if deficit.unsigned_abs() <= 256 {
-        let wv = w as i32;
-        (wv + ((wv * deficit + 32767) >> 16)).clamp(1, 65535) as u16
+        first_order_scale(w as u32, deficit) as u16
     } else {
         let scale = (0xFFFF_0000u32 / total) as u64;
         ((w as u64 * scale + 32768) >> 16).clamp(1, 65535) as u16
@@ -602,18 +609,9 @@ impl Kernel<'_> {
                     else {
                         break;
                     };
-                    let mut px = [[0u16; M]; K];
-                    for k in 0..K {
-                        for f in 0..M {
-                            px[k][f] = tile[k][f][l];
-                        }
-                    }
+                    let mut px = lanes::gather(tile, l);
                     let (m, p) = self.pixel::<K, C, M, PROB>(&mut px, &feature::<C>(yv, u, v));
-                    for k in 0..K {
-                        for f in 0..M {
-                            tile[k][f][l] = px[k][f];
-                        }
-                    }
+                    lanes::scatter(tile, l, &px);
                     if let Some(d) = dst.get_mut(xi) {
                         *d = m;
                     }
