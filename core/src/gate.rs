@@ -26,9 +26,11 @@ pub struct GateConfig {
     /// large `upper` this turns the gate into fixed-rate subsampling).
     pub min_interval_frames: u32,
     /// Staggered copies of the gate the recogniser runs, 1 to
-    /// [`MAX_INTERLEAVE`] (default 1). Copy `k` starts at frame `k`, each feeds its own window;
-    /// with fixed-rate gating every `n` frames and `n` copies, a window of `K` poses `n`
-    /// frames apart ends at every frame. The gate itself ignores this field.
+    /// [`MAX_INTERLEAVE`] (default 1). Copy `k` starts at frame [`GateConfig::copy_start`]
+    /// `= k · max(1, min_interval_frames / interleave)`, each feeds its own window: with
+    /// fixed-rate gating every `n` frames and `n` copies, a window of `K` poses `n` frames apart
+    /// ends at every frame; with `n / m` copies (`m` dividing `n`), at every `m`-th frame. The
+    /// gate itself ignores this field.
     #[serde(default = "one")]
     pub interleave: u32,
 }
@@ -38,6 +40,17 @@ pub const MAX_INTERLEAVE: usize = 8;
 
 fn one() -> u32 {
     1
+}
+
+impl GateConfig {
+    /// The frame at which staggered copy `k` starts: `k · max(1, min_interval_frames /
+    /// interleave)` (integer division), so the copies of a fixed-rate gate are spread evenly
+    /// over its interval, and copies of a gate with `interleave ≥ min_interval_frames` start
+    /// on consecutive frames.
+    pub fn copy_start(&self, k: usize) -> usize {
+        let step = (self.min_interval_frames / self.interleave.max(1)).max(1);
+        k.saturating_mul(step as usize)
+    }
 }
 
 impl Default for GateConfig {

@@ -10,10 +10,10 @@
 //!
 //! Guarantees:
 //! - Causal: the output at frame `t` depends only on poses `≤ t`.
-//! - With `interleave = n`, `n` staggered gate copies (copy `k` starts at frame `k`) feed `n`
-//!   windows; the networks score whichever window a pose was just emitted into, so with
-//!   fixed-rate gating every `n` frames a window of `K` poses `n` frames apart ends at every
-//!   frame.
+//! - With `interleave = c`, `c` staggered gate copies (copy `k` starts at frame
+//!   `GateConfig::copy_start(k)`) feed `c` windows; the networks score whichever window a pose
+//!   was just emitted into, so with fixed-rate gating every `n` frames a window of `K` poses `n`
+//!   frames apart ends at every frame (`c = n`) or every `n / c`-th frame.
 //! - [`Recognizer::push`] is O(networks · parameters), allocates nothing and never panics. A
 //!   missing pose (`None`) or one holding NaN/∞ is a gap: the networks are not run, their last
 //!   outputs are cleared to 0 and no event is emitted on that frame.
@@ -431,6 +431,7 @@ pub struct Recognizer<
     gates: [Gate<F>; MAX_INTERLEAVE],
     windows: [Window<F, K>; MAX_INTERLEAVE],
     copies: usize,
+    starts: [usize; MAX_INTERLEAVE],
     frame: u32,
     nets: &'a [Net],
     roles: &'a [Role],
@@ -486,6 +487,7 @@ where
             gates: core::array::from_fn(|_| g.clone()),
             windows: core::array::from_fn(|_| Window::default()),
             copies: (gate.interleave as usize).clamp(1, MAX_INTERLEAVE),
+            starts: core::array::from_fn(|k| gate.copy_start(k)),
             frame: 0,
             nets,
             roles,
@@ -554,15 +556,15 @@ where
             Some(p) => {
                 let z = self.norm.apply(p);
                 let mut first = true;
-                for (k, (g, w)) in self
+                for ((g, w), &start) in self
                     .gates
                     .iter_mut()
                     .zip(self.windows.iter_mut())
+                    .zip(&self.starts)
                     .take(copies)
-                    .enumerate()
                 {
-                    // copy k starts at frame k
-                    if (frame as usize) < k {
+                    // copy k starts at frame k · max(1, min interval / copies)
+                    if (frame as usize) < start {
                         continue;
                     }
                     let d = g.push(&z);
@@ -786,6 +788,61 @@ mod tests {
         let mut d = Decider::new(decider(true));
         assert!(d.step(Some((&[0.8, 0.0], 0.9, 0.0))).is_none());
         assert!(d.step(Some((&[0.8, 0.0], 0.1, 0.3))).is_some());
+    }
+
+    /// A network that counts its evaluations.
+    struct Counter(core::cell::Cell<u32>);
+    impl Network<4> for Counter {
+        fn score(&self, _: &[f32; 4]) -> f32 {
+            self.0.set(self.0.get() + 1);
+            0.0
+        }
+    }
+
+    #[test]
+    fn staggered_copies_spread_over_the_gate_interval() {
+        // frames at which the networks run, for a fixed-rate gate every 9 frames in `c` copies
+        let scored = |c: u32| {
+            let nets = [Counter(core::cell::Cell::new(0))];
+            let roles = [Role::Preparation];
+            let gate = GateConfig {
+                lower: 0.0,
+                upper: f32::MAX,
+                idle_frames: 9,
+                min_interval_frames: 9,
+                interleave: c,
+            };
+            let mut r = Recognizer::<4, 1, 4, 2, 8, Counter>::new(
+                PoseNorm::IDENTITY,
+                gate,
+                &nets,
+                &roles,
+                decider(false),
+            )
+            .unwrap();
+            let mut at = [false; 27];
+            for (t, hit) in at.iter_mut().enumerate() {
+                let before = nets[0].0.get();
+                r.push(Some(&[t as f32, 0.0, 0.0, 0.0]));
+                *hit = nets[0].0.get() > before;
+            }
+            at
+        };
+        let every = |n: usize| core::array::from_fn::<bool, 27, _>(|t| t % n == 0);
+        assert_eq!(scored(1), every(9));
+        assert_eq!(scored(3), every(3));
+        // 9 copies would exceed MAX_INTERLEAVE; 8 copies start on consecutive frames
+        let eight = scored(8);
+        assert!((0..27).all(|t| eight[t] == (t % 9 != 8)));
+        let g = GateConfig {
+            min_interval_frames: 1,
+            interleave: 3,
+            ..GateConfig::default()
+        };
+        assert_eq!(
+            [g.copy_start(0), g.copy_start(1), g.copy_start(2)],
+            [0, 1, 2]
+        );
     }
 
     #[test]

@@ -7,12 +7,19 @@
 //! from the pooled counts, and macro-F1 over the nine arm gestures G1, G3, G4, G5, G6, G8, G9,
 //! G10, G11. A gesture with no tag and no event has F1 0 (it cannot happen on MSRC-12 folds,
 //! where every subject performs every gesture).
+//!
+//! Instance accuracy (the peer's third figure, no events involved): a tag counts as correct
+//! when the gesture with the highest mean score over the [`INSTANCE_FRAMES`] frames ending at
+//! the tag (the recogniser's per-gesture scores, frames without scores left out) is the tag's;
+//! a tag without any scored frame counts as wrong.
 
 use crate::features::{ARM_GESTURES, GESTURE_NAMES, GESTURES, TagFrame};
 use serde::Serialize;
 
 /// Largest event–tag distance of a match, frames.
 pub const TOLERANCE: usize = 15;
+/// Frames ending at a tag over which instance accuracy averages the scores (1 s).
+pub const INSTANCE_FRAMES: usize = 30;
 
 /// Pooled match counts.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -26,6 +33,10 @@ pub struct Counts {
     /// `confusion[true][predicted]`: for each tag, the gesture of the nearest event within the
     /// tolerance (any gesture), column 12 when there is none.
     pub confusion: [[u32; GESTURES + 1]; GESTURES],
+    /// Tags scored for instance accuracy.
+    pub instances: u32,
+    /// Of them, those whose highest mean score was their own gesture's.
+    pub instances_correct: u32,
 }
 
 impl Counts {
@@ -37,6 +48,30 @@ impl Counts {
             self.fn_[g] += o.fn_[g];
             for k in 0..=GESTURES {
                 self.confusion[g][k] += o.confusion[g][k];
+            }
+        }
+        self.instances += o.instances;
+        self.instances_correct += o.instances_correct;
+    }
+
+    /// Adds one sequence's instances: `scores[t]` are frame `t`'s per-gesture scores (`None`
+    /// where the recogniser had none).
+    pub fn add_instances(&mut self, scores: &[Option<[f32; GESTURES]>], tags: &[TagFrame]) {
+        for t in tags {
+            self.instances += 1;
+            let lo = (t.frame + 1).saturating_sub(INSTANCE_FRAMES);
+            let hi = (t.frame + 1).min(scores.len());
+            let mut sum = [0f64; GESTURES];
+            let mut n = 0u32;
+            for s in scores.get(lo..hi).unwrap_or(&[]).iter().flatten() {
+                for (a, &v) in sum.iter_mut().zip(s) {
+                    *a += f64::from(v);
+                }
+                n += 1;
+            }
+            let best = (0..GESTURES).max_by(|&a, &b| sum[a].total_cmp(&sum[b]).then(b.cmp(&a)));
+            if n > 0 && best == Some(t.gesture as usize) {
+                self.instances_correct += 1;
             }
         }
     }
@@ -111,6 +146,8 @@ pub struct Scores {
     pub micro_f1: f64,
     /// Macro-F1 over the nine arm gestures.
     pub arms_macro_f1: f64,
+    /// Instance accuracy (see the module documentation; 0 when no tag was scored).
+    pub instance_accuracy: f64,
     /// Per gesture.
     pub per_gesture: Vec<Prf>,
 }
@@ -152,6 +189,11 @@ pub fn scores(c: &Counts) -> Scores {
         micro_f1: f1(tp, fp, fn_).2,
         arms_macro_f1: ARM_GESTURES.iter().map(|&g| per[g].f1).sum::<f64>()
             / ARM_GESTURES.len() as f64,
+        instance_accuracy: if c.instances > 0 {
+            f64::from(c.instances_correct) / f64::from(c.instances)
+        } else {
+            0.0
+        },
         per_gesture: per,
     }
 }
@@ -187,8 +229,8 @@ pub fn report(s: &Scores, c: &Counts) -> String {
     }
     let _ = writeln!(
         o,
-        "macro-F1 {:.3}   micro-F1 {:.3}   arms-only macro-F1 {:.3}",
-        s.macro_f1, s.micro_f1, s.arms_macro_f1
+        "macro-F1 {:.3}   micro-F1 {:.3}   arms-only macro-F1 {:.3}   instance accuracy {:.3}",
+        s.macro_f1, s.micro_f1, s.arms_macro_f1, s.instance_accuracy
     );
     let _ = writeln!(
         o,
@@ -236,6 +278,31 @@ mod tests {
         // one event cannot match two tags
         let c = match_events(&[(100, 0)], &[tag(95, 0), tag(105, 0)]);
         assert_eq!((c.tp[0], c.fn_[0]), (1, 1));
+    }
+
+    #[test]
+    fn instances_take_the_best_mean_over_the_thirty_frames_ending_at_the_tag() {
+        let mut s = vec![None; 100];
+        let mut one = [0f32; GESTURES];
+        one[3] = 0.9;
+        let mut other = [0f32; GESTURES];
+        other[5] = 0.5;
+        // frames 21..=50 end at tag 50: gesture 3 on 10 of them (mean 0.3), gesture 5 on 20
+        // (mean 0.33); frame 20 is outside the window
+        let mut early = [0f32; GESTURES];
+        early[3] = 100.0;
+        s[20] = Some(early);
+        s[21..31].fill(Some(one));
+        s[31..51].fill(Some(other));
+        let mut c = Counts::default();
+        c.add_instances(&s, &[tag(50, 5), tag(50, 3), tag(10, 0), tag(99, 5)]);
+        // 50/5 right, 50/3 wrong, 10 has no scored frame, 99: frames 70..=99 unscored
+        assert_eq!((c.instances, c.instances_correct), (4, 1));
+        let mut d = Counts::default();
+        d.add(&c);
+        d.add(&c);
+        assert_eq!((d.instances, d.instances_correct), (8, 2));
+        assert!((scores(&d).instance_accuracy - 0.25).abs() < 1e-12);
     }
 
     #[test]

@@ -282,7 +282,13 @@ impl Model {
             let ev = self.run(s, fixed)?;
             ns += t0.elapsed().as_nanos();
             frames += s.frames.len();
-            c.add(&match_events(&ev, &s.tags));
+            let mut one = match_events(&ev, &s.tags);
+            // instance accuracy from the same recogniser's scores (a second, untimed run)
+            let d = self.manifest.decider()?;
+            let (_, fs) = self.run_with(s, fixed, d, true)?;
+            let per: Vec<_> = fs.iter().map(|f| f.map(|(g, _, _)| g)).collect();
+            one.add_instances(&per, &s.tags);
+            c.add(&one);
         }
         Ok((c, ns as f64 / frames.max(1) as f64))
     }
@@ -535,6 +541,7 @@ fn val_f1(cache: &[(FrameScores, &Sequence)], d: DeciderConfig<GESTURES>) -> f64
 /// Trains a model on `fit` sequences, with early stopping and threshold selection on `val`
 /// (when `val` is empty, selection uses `fit`).
 pub fn fit(fit: &[Sequence], val: &[Sequence], cfg: &TrainConfig, progress: bool) -> Result<Model> {
+    cfg.validate()?;
     let (manifest, nets, curves) = match cfg.features {
         FeatureSet::Thesis => {
             let (m, n, c) = fit_generic::<THESIS, I_THESIS>(fit, val, cfg, progress)?;

@@ -18,7 +18,8 @@ pub struct TrainArgs {
     /// Folder of MSRC-12 sequences (`.csv[.gz]` + `.tagstream`) or `.gcrec` recordings.
     #[arg(long)]
     pub msrc12: PathBuf,
-    /// Subjects to train on (the highest two are held out for early stopping and thresholds).
+    /// Subjects to train on (the highest `validation_subjects` of them, 3 by default, are held out
+    /// for early stopping and the decision settings, then the networks are refit on all).
     #[arg(long, default_value = "1-10")]
     pub subjects: String,
     /// A TOML training configuration (fields missing take the `better` defaults).
@@ -240,6 +241,7 @@ struct CvRow {
     macro_f1: f64,
     arms_macro_f1: f64,
     micro_f1: f64,
+    instance_accuracy: f64,
     fold_macro_f1: Vec<f64>,
     train_seconds_per_fold: Vec<f64>,
     us_per_frame: f64,
@@ -308,6 +310,7 @@ pub fn cv(a: &CvArgs) -> Result<()> {
                 macro_f1: s.macro_f1,
                 arms_macro_f1: s.arms_macro_f1,
                 micro_f1: s.micro_f1,
+                instance_accuracy: s.instance_accuracy,
                 fold_macro_f1: f,
                 train_seconds_per_fold: secs.clone(),
                 us_per_frame: us,

@@ -186,6 +186,11 @@ pub struct TrainConfig {
     /// negative (0 = off, binary stroke labels, the default). Adam only: the thesis optimiser
     /// trains on binary targets.
     pub soft_margin: usize,
+    /// Loss weight of a hard negative — a window of another gesture's stroke — in a gesture
+    /// network's training (Adam only; 1 = every negative alike, the default). Above 1 the
+    /// networks are pushed to tell the gestures apart rather than gesture from rest; the
+    /// validation loss for early stopping stays unweighted.
+    pub hard_negative_weight: f32,
 }
 
 impl Default for TrainConfig {
@@ -268,6 +273,7 @@ impl TrainConfig {
             ensemble: 1,
             mirror_gestures: Vec::new(),
             soft_margin: 0,
+            hard_negative_weight: 1.0,
         }
     }
 
@@ -378,6 +384,14 @@ impl TrainConfig {
     /// Reads a TOML configuration; missing fields take the [`TrainConfig::better`] defaults.
     pub fn from_toml(text: &str) -> Result<Self> {
         let c: TrainConfig = toml::from_str(text)?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Checks the settings a TOML file or a caller may get wrong (training refuses a
+    /// configuration that fails this).
+    pub fn validate(&self) -> Result<()> {
+        let c = self;
         let max = crate::model::MAX_ENSEMBLE;
         if !(1..=max).contains(&c.ensemble) {
             bail!("ensemble {}: expected 1 to {max} network sets", c.ensemble);
@@ -394,7 +408,13 @@ impl TrainConfig {
         if c.peak_grid.is_empty() {
             bail!("peak_grid must not be empty ([0] = no peak picking)");
         }
-        Ok(c)
+        if !(c.hard_negative_weight.is_finite() && c.hard_negative_weight > 0.0) {
+            bail!(
+                "hard_negative_weight {}: expected a finite weight above 0 (1 = off)",
+                c.hard_negative_weight
+            );
+        }
+        Ok(())
     }
 }
 
@@ -749,7 +769,7 @@ pub fn windows<const F: usize, const I: usize>(
             };
             let z = norm.apply(&project::<F>(f));
             for (k, (g, w)) in gates.iter_mut().zip(ws.iter_mut()).enumerate() {
-                if t < k {
+                if t < gate.copy_start(k) {
                     continue;
                 }
                 if g.push(&z) == Decision::Emit {
@@ -1031,6 +1051,7 @@ pub fn train_one(
     let w_pos = ((idx.len() - npos.min(idx.len())) as f32 / npos as f32)
         .sqrt()
         .clamp(1.0, 10.0);
+    let hard_w = cfg.hard_negative_weight;
     let mut curve = Curve {
         name: name.to_string(),
         ..Curve::default()
@@ -1114,7 +1135,16 @@ pub fn train_one(
                             tot += (w * l) as f64;
                             (w, soft)
                         } else {
-                            let w = if t { w_pos } else { 1.0 };
+                            let hard = !t
+                                && matches!(role, Role::Gesture { .. })
+                                && train.stroke[i].is_some();
+                            let w = if t {
+                                w_pos
+                            } else if hard {
+                                hard_w
+                            } else {
+                                1.0
+                            };
                             let p = if t { y } else { 1.0 - y };
                             tot += (w * -(p.max(1e-7)).ln()) as f64;
                             (w, if t { 1.0 } else { 0.0 })
@@ -1498,6 +1528,77 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("soft_margin"), "{e}");
+        assert_eq!(TrainConfig::better().hard_negative_weight, 1.0);
+        let c = TrainConfig::from_toml("hard_negative_weight = 3.0").unwrap();
+        assert_eq!(c.hard_negative_weight, 3.0);
+        for bad in [
+            "hard_negative_weight = 0.0",
+            "hard_negative_weight = -2.0",
+            "hard_negative_weight = nan",
+        ] {
+            let e = TrainConfig::from_toml(bad).unwrap_err().to_string();
+            assert!(e.contains("hard_negative_weight"), "{bad}: {e}");
+        }
+        // training refuses what the TOML reader refuses
+        let bad = TrainConfig {
+            hard_negative_weight: f32::INFINITY,
+            ..TrainConfig::better()
+        };
+        assert!(bad.validate().is_err());
+    }
+
+    #[test]
+    fn hard_negative_weight_pushes_other_gestures_strokes_down() {
+        // gesture 0's stroke where a > 0.3, gesture 1's (hard negatives) where 0 < a <= 0.3,
+        // rest elsewhere: the border between the two strokes moves with the weight
+        let mut s = Samples {
+            dim: 3,
+            ..Samples::default()
+        };
+        let mut rng = Pcg32::seed_from_u64(2);
+        for _ in 0..600 {
+            let a = (rng.next_u32() % 1000) as f32 / 500.0 - 1.0;
+            let b = (rng.next_u32() % 1000) as f32 / 500.0 - 1.0;
+            s.x.extend([a, b, 0.3]);
+            s.stroke.push(if a > 0.3 {
+                Some(0)
+            } else if a > 0.0 {
+                Some(1)
+            } else {
+                None
+            });
+            s.preparation.push(false);
+            s.retraction.push(false);
+        }
+        let role = Role::Gesture {
+            gesture: 0,
+            hand: gesticam_core::gestures::Hand::Body,
+        };
+        let hard_mean = |w: f32| {
+            let cfg = TrainConfig {
+                optimizer: Optimizer::Adam {
+                    lr: 0.01,
+                    batch: 16,
+                    max_epochs: 30,
+                    patience: 30,
+                    weight_decay: 0.0,
+                },
+                hard_negative_weight: w,
+                ..TrainConfig::better()
+            };
+            let (n, _) = train_one(&s, &s, role, &cfg, 0, "x", None);
+            let mut sc = TrainNet::scratch();
+            let hard: Vec<f32> = (0..s.len())
+                .filter(|&i| s.stroke[i] == Some(1))
+                .map(|i| n.forward(s.row(i), &mut sc))
+                .collect();
+            hard.iter().sum::<f32>() / hard.len() as f32
+        };
+        let (plain, weighted) = (hard_mean(1.0), hard_mean(8.0));
+        assert!(
+            weighted < 0.8 * plain,
+            "hard negatives: {plain} (weight 1), {weighted} (weight 8)"
+        );
     }
 
     #[test]
