@@ -8,10 +8,13 @@
 //! G10, G11. A gesture with no tag and no event has F1 0 (it cannot happen on MSRC-12 folds,
 //! where every subject performs every gesture).
 //!
-//! Instance accuracy (the peer's third figure, no events involved): a tag counts as correct
-//! when the gesture with the highest mean score over the [`INSTANCE_FRAMES`] frames ending at
-//! the tag (the recogniser's per-gesture scores, frames without scores left out) is the tag's;
-//! a tag without any scored frame counts as wrong.
+//! Instance accuracy (the peer's third figure, no events involved), over the
+//! [`INSTANCE_FRAMES`] frames ending at each tag (the recogniser's per-gesture scores, frames
+//! without scores left out; a tag without any scored frame counts as wrong), in two readings of
+//! "argmax over the 30 frames": *mean* — the gesture with the highest mean score is the tag's;
+//! *peak* — the gesture holding the single highest score of those frames is the tag's. The
+//! networks are trained to fire on the stroke (a few frames around the tag), so most of the 30
+//! frames precede what they look for, which the mean reading counts against them.
 
 use crate::features::{ARM_GESTURES, GESTURE_NAMES, GESTURES, TagFrame};
 use serde::Serialize;
@@ -37,6 +40,8 @@ pub struct Counts {
     pub instances: u32,
     /// Of them, those whose highest mean score was their own gesture's.
     pub instances_correct: u32,
+    /// Of them, those whose single highest score was their own gesture's.
+    pub instances_correct_peak: u32,
 }
 
 impl Counts {
@@ -52,6 +57,7 @@ impl Counts {
         }
         self.instances += o.instances;
         self.instances_correct += o.instances_correct;
+        self.instances_correct_peak += o.instances_correct_peak;
     }
 
     /// Adds one sequence's instances: `scores[t]` are frame `t`'s per-gesture scores (`None`
@@ -62,16 +68,23 @@ impl Counts {
             let lo = (t.frame + 1).saturating_sub(INSTANCE_FRAMES);
             let hi = (t.frame + 1).min(scores.len());
             let mut sum = [0f64; GESTURES];
+            let mut peak = [f32::NEG_INFINITY; GESTURES];
             let mut n = 0u32;
             for s in scores.get(lo..hi).unwrap_or(&[]).iter().flatten() {
-                for (a, &v) in sum.iter_mut().zip(s) {
+                for ((a, p), &v) in sum.iter_mut().zip(peak.iter_mut()).zip(s) {
                     *a += f64::from(v);
+                    *p = p.max(v);
                 }
                 n += 1;
             }
+            // ties go to the lower gesture number
             let best = (0..GESTURES).max_by(|&a, &b| sum[a].total_cmp(&sum[b]).then(b.cmp(&a)));
+            let top = (0..GESTURES).max_by(|&a, &b| peak[a].total_cmp(&peak[b]).then(b.cmp(&a)));
             if n > 0 && best == Some(t.gesture as usize) {
                 self.instances_correct += 1;
+            }
+            if n > 0 && top == Some(t.gesture as usize) {
+                self.instances_correct_peak += 1;
             }
         }
     }
@@ -146,8 +159,10 @@ pub struct Scores {
     pub micro_f1: f64,
     /// Macro-F1 over the nine arm gestures.
     pub arms_macro_f1: f64,
-    /// Instance accuracy (see the module documentation; 0 when no tag was scored).
+    /// Instance accuracy, mean reading (see the module documentation; 0 when no tag was scored).
     pub instance_accuracy: f64,
+    /// Instance accuracy, peak reading.
+    pub instance_accuracy_peak: f64,
     /// Per gesture.
     pub per_gesture: Vec<Prf>,
 }
@@ -165,6 +180,14 @@ fn f1(tp: u32, fp: u32, fn_: u32) -> (f64, f64, f64) {
     };
     let f = if tp > 0 { 2.0 * p * r / (p + r) } else { 0.0 };
     (p, r, f)
+}
+
+fn ratio(a: u32, b: u32) -> f64 {
+    if b > 0 {
+        f64::from(a) / f64::from(b)
+    } else {
+        0.0
+    }
 }
 
 /// Scores from pooled counts.
@@ -189,11 +212,8 @@ pub fn scores(c: &Counts) -> Scores {
         micro_f1: f1(tp, fp, fn_).2,
         arms_macro_f1: ARM_GESTURES.iter().map(|&g| per[g].f1).sum::<f64>()
             / ARM_GESTURES.len() as f64,
-        instance_accuracy: if c.instances > 0 {
-            f64::from(c.instances_correct) / f64::from(c.instances)
-        } else {
-            0.0
-        },
+        instance_accuracy: ratio(c.instances_correct, c.instances),
+        instance_accuracy_peak: ratio(c.instances_correct_peak, c.instances),
         per_gesture: per,
     }
 }
@@ -229,8 +249,8 @@ pub fn report(s: &Scores, c: &Counts) -> String {
     }
     let _ = writeln!(
         o,
-        "macro-F1 {:.3}   micro-F1 {:.3}   arms-only macro-F1 {:.3}   instance accuracy {:.3}",
-        s.macro_f1, s.micro_f1, s.arms_macro_f1, s.instance_accuracy
+        "macro-F1 {:.3}   micro-F1 {:.3}   arms-only macro-F1 {:.3}   instance accuracy {:.3} (mean) {:.3} (peak)",
+        s.macro_f1, s.micro_f1, s.arms_macro_f1, s.instance_accuracy, s.instance_accuracy_peak
     );
     let _ = writeln!(
         o,
@@ -296,13 +316,22 @@ mod tests {
         s[31..51].fill(Some(other));
         let mut c = Counts::default();
         c.add_instances(&s, &[tag(50, 5), tag(50, 3), tag(10, 0), tag(99, 5)]);
-        // 50/5 right, 50/3 wrong, 10 has no scored frame, 99: frames 70..=99 unscored
+        // mean: 50/5 right, 50/3 wrong, 10 has no scored frame, 99: frames 70..=99 unscored;
+        // peak: gesture 3's 0.9 beats gesture 5's 0.5, so 50/3 is right and 50/5 wrong
         assert_eq!((c.instances, c.instances_correct), (4, 1));
+        assert_eq!(c.instances_correct_peak, 1);
+        let mut p = Counts::default();
+        p.add_instances(&s, &[tag(50, 3)]);
+        assert_eq!((p.instances_correct, p.instances_correct_peak), (0, 1));
         let mut d = Counts::default();
         d.add(&c);
-        d.add(&c);
-        assert_eq!((d.instances, d.instances_correct), (8, 2));
-        assert!((scores(&d).instance_accuracy - 0.25).abs() < 1e-12);
+        d.add(&p);
+        assert_eq!(
+            (d.instances, d.instances_correct, d.instances_correct_peak),
+            (5, 1, 2)
+        );
+        assert!((scores(&d).instance_accuracy - 0.2).abs() < 1e-12);
+        assert!((scores(&d).instance_accuracy_peak - 0.4).abs() < 1e-12);
     }
 
     #[test]

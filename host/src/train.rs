@@ -191,6 +191,15 @@ pub struct TrainConfig {
     /// networks are pushed to tell the gestures apart rather than gesture from rest; the
     /// validation loss for early stopping stays unweighted.
     pub hard_negative_weight: f32,
+    /// Train the gesture networks of each ensemble member together (Adam only): every window is
+    /// one of 13 classes — a gesture's stroke or none — and the 12 networks' pre-sigmoid
+    /// outputs, with a fixed 0 for "none", are the logits of one softmax with class-balanced
+    /// cross-entropy. At run time nothing changes (each network's sigmoid is then its
+    /// gesture's probability against "none"), but the networks learn to rank the gestures
+    /// against each other, as winner-takes-all uses them. The samples are every stroke window
+    /// of every gesture plus `negatives` random rest windows; early stopping on the joint
+    /// validation loss. The phase networks train alone as before (false, the default).
+    pub joint_gestures: bool,
 }
 
 impl Default for TrainConfig {
@@ -274,6 +283,7 @@ impl TrainConfig {
             mirror_gestures: Vec::new(),
             soft_margin: 0,
             hard_negative_weight: 1.0,
+            joint_gestures: false,
         }
     }
 
@@ -413,6 +423,21 @@ impl TrainConfig {
                 "hard_negative_weight {}: expected a finite weight above 0 (1 = off)",
                 c.hard_negative_weight
             );
+        }
+        if c.joint_gestures {
+            if !matches!(c.optimizer, Optimizer::Adam { .. }) {
+                bail!("joint_gestures needs the Adam optimiser");
+            }
+            if c.soft_margin != 0
+                || c.weight_averaging != 0.0
+                || c.input_noise != 0.0
+                || c.hard_negative_weight != 1.0
+                || c.oversample_positives
+            {
+                bail!(
+                    "joint_gestures trains on plain class labels: soft_margin, weight_averaging, input_noise must be 0, hard_negative_weight 1 and oversample_positives false"
+                );
+            }
         }
         Ok(())
     }
@@ -866,6 +891,11 @@ impl TrainNet {
     }
 
     fn forward(&self, x: &[f32], s: &mut Scratch) -> f32 {
+        sigmoid(self.forward_logit(x, s))
+    }
+
+    /// The output's pre-activation (the logit of [`TrainNet::forward`]).
+    fn forward_logit(&self, x: &[f32], s: &mut Scratch) -> f32 {
         let [w1, b1, w2, b2, w3, b3] = self.offsets();
         let i = self.inputs;
         for j in 0..H1 {
@@ -874,7 +904,7 @@ impl TrainNet {
         for j in 0..H2 {
             s.a2[j] = sigmoid(dot(&self.p[w2 + j * H1..w2 + (j + 1) * H1], &s.a1) + self.p[b2 + j]);
         }
-        sigmoid(dot(&self.p[w3..w3 + H2], &s.a2) + self.p[b3])
+        dot(&self.p[w3..w3 + H2], &s.a2) + self.p[b3]
     }
 
     /// Adds the gradient of the loss for one sample (with `dz3` the derivative at the output's
@@ -1096,7 +1126,6 @@ pub fn train_one(
             patience,
             weight_decay,
         } => {
-            let (b1, b2, eps) = (0.9f32, 0.999f32, 1e-8f32);
             let mut m = vec![0f32; net.p.len()];
             let mut v2 = vec![0f32; net.p.len()];
             let mut step = 0i32;
@@ -1154,14 +1183,7 @@ pub fn train_one(
                         net.backward(x, &mut sc, w * (y - tv), &mut g);
                     }
                     step += 1;
-                    let (c1, c2) = (1.0 - b1.powi(step), 1.0 - b2.powi(step));
-                    let inv = 1.0 / bw.max(1e-6);
-                    for k in 0..net.p.len() {
-                        let gk = g[k] * inv + weight_decay * net.p[k];
-                        m[k] = b1 * m[k] + (1.0 - b1) * gk;
-                        v2[k] = b2 * v2[k] + (1.0 - b2) * gk * gk;
-                        net.p[k] -= lr * (m[k] / c1) / ((v2[k] / c2).sqrt() + eps);
-                    }
+                    adam_step(&mut net.p, &g, &mut m, &mut v2, step, lr, weight_decay, bw);
                     if avg_decay > 0.0 {
                         // bias-corrected like Adam's moments: early steps follow the weights
                         let d = avg_decay.min(step as f32 / (step as f32 + 10.0));
@@ -1190,6 +1212,203 @@ pub fn train_one(
         }
     }
     (net, curve)
+}
+
+/// One Adam step on `p` with the summed gradient `g` of a batch of weight `bw`.
+#[allow(clippy::too_many_arguments)]
+fn adam_step(
+    p: &mut [f32],
+    g: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    step: i32,
+    lr: f32,
+    weight_decay: f32,
+    bw: f32,
+) {
+    let (b1, b2, eps) = (0.9f32, 0.999f32, 1e-8f32);
+    let (c1, c2) = (1.0 - b1.powi(step), 1.0 - b2.powi(step));
+    let inv = 1.0 / bw.max(1e-6);
+    for k in 0..p.len() {
+        let gk = g[k] * inv + weight_decay * p[k];
+        m[k] = b1 * m[k] + (1.0 - b1) * gk;
+        v[k] = b2 * v[k] + (1.0 - b2) * gk * gk;
+        p[k] -= lr * (m[k] / c1) / ((v[k] / c2).sqrt() + eps);
+    }
+}
+
+/// The class of a window for joint training: its stroke's gesture, or [`GESTURES`] (none).
+fn class_of(s: &Samples, i: usize) -> usize {
+    s.stroke[i].map_or(GESTURES, |g| usize::from(g).min(GESTURES))
+}
+
+/// Every stroke window plus a random `negatives` of the rest, sorted.
+fn pick_joint(s: &Samples, negatives: usize, rng: &mut Pcg32) -> Vec<usize> {
+    let (mut pos, mut neg): (Vec<usize>, Vec<usize>) =
+        (0..s.len()).partition(|&i| s.stroke[i].is_some());
+    partial_shuffle(&mut neg, negatives, rng);
+    pos.extend(neg);
+    pos.sort_unstable();
+    pos
+}
+
+/// Softmax cross-entropy of one window over the 12 logits and a fixed 0 ("none"): the loss and,
+/// in `dz`, its derivative with respect to each logit.
+fn joint_loss(z: &[f32; GESTURES], class: usize, dz: &mut [f32; GESTURES]) -> f32 {
+    let top = z.iter().fold(0f32, |a, &b| a.max(b));
+    let mut e = [0f32; GESTURES];
+    let none = (-top).exp();
+    let mut sum = none;
+    for (ei, &zi) in e.iter_mut().zip(z) {
+        *ei = (zi - top).exp();
+        sum += *ei;
+    }
+    for (k, (d, ei)) in dz.iter_mut().zip(&e).enumerate() {
+        *d = ei / sum - if k == class { 1.0 } else { 0.0 };
+    }
+    let pc = e.get(class).copied().unwrap_or(none) / sum;
+    -pc.max(1e-12).ln()
+}
+
+/// Mean class-weighted joint loss of `nets` over the windows `ids` of `s`.
+fn joint_mean_loss(
+    nets: &[TrainNet],
+    s: &Samples,
+    ids: &[usize],
+    weight: &[f32; GESTURES + 1],
+    sc: &mut [Scratch],
+) -> f32 {
+    let (mut tot, mut wsum) = (0f64, 0f64);
+    let mut z = [0f32; GESTURES];
+    let mut dz = [0f32; GESTURES];
+    for &i in ids {
+        for ((zg, n), s2) in z.iter_mut().zip(nets).zip(sc.iter_mut()) {
+            *zg = n.forward_logit(s.row(i), s2);
+        }
+        let c = class_of(s, i);
+        tot += f64::from(weight[c] * joint_loss(&z, c, &mut dz));
+        wsum += f64::from(weight[c]);
+    }
+    (tot / wsum.max(1.0)) as f32
+}
+
+/// Trains the 12 gesture networks of ensemble member `member` together (see
+/// [`TrainConfig::joint_gestures`]); `fixed_epochs` as in [`train_one`]. Returns the networks in
+/// gesture order, each with the joint loss curve under its name from `names`.
+pub fn train_joint(
+    train: &Samples,
+    val: &Samples,
+    cfg: &TrainConfig,
+    member: usize,
+    names: &[String],
+    fixed_epochs: Option<usize>,
+) -> Vec<(TrainNet, Curve)> {
+    let seed = cfg
+        .seed
+        .wrapping_mul(1_000_003)
+        .wrapping_add(member_index(GESTURES + 2, member))
+        ^ 0x4a4f_494e_5400;
+    let mut rng = Pcg32::seed_from_u64(seed);
+    let mut nets: Vec<TrainNet> = (0..GESTURES)
+        .map(|_| TrainNet::new(train.dim, &mut rng))
+        .collect();
+    let mut idx = pick_joint(train, cfg.negatives, &mut rng);
+    let vidx = pick_joint(val, cfg.negatives / 3, &mut rng);
+    // class balancing, softened as in train_one: the square root of none/class, 1 to 10
+    let mut count = [0usize; GESTURES + 1];
+    for &i in &idx {
+        count[class_of(train, i)] += 1;
+    }
+    let weight: [f32; GESTURES + 1] = core::array::from_fn(|c| {
+        if c == GESTURES {
+            1.0
+        } else {
+            (count[GESTURES] as f32 / count[c].max(1) as f32)
+                .sqrt()
+                .clamp(1.0, 10.0)
+        }
+    });
+    // validate() refuses the thesis optimiser here; with it nothing would be trained
+    let (lr, batch, max_epochs, patience, weight_decay) = match cfg.optimizer {
+        Optimizer::Adam {
+            lr,
+            batch,
+            max_epochs,
+            patience,
+            weight_decay,
+        } => (lr, batch, max_epochs, patience, weight_decay),
+        Optimizer::Thesis { .. } => (0.0, 1, 0, 0, 0.0),
+    };
+    let len = nets.first().map_or(0, |n| n.p.len());
+    let mut grads = vec![vec![0f32; len]; GESTURES];
+    let mut ms = vec![vec![0f32; len]; GESTURES];
+    let mut vs = vec![vec![0f32; len]; GESTURES];
+    let mut sc: Vec<Scratch> = (0..GESTURES).map(|_| TrainNet::scratch()).collect();
+    let mut curve = Curve::default();
+    let mut best = (f32::INFINITY, nets.clone(), 0usize);
+    let mut step = 0i32;
+    let max_epochs = fixed_epochs.unwrap_or(max_epochs);
+    let mut z = [0f32; GESTURES];
+    let mut dz = [0f32; GESTURES];
+    for epoch in 0..max_epochs {
+        shuffle(&mut idx, &mut rng);
+        let (mut tot, mut wsum) = (0f64, 0f64);
+        for chunk in idx.chunks(batch.max(1)) {
+            grads
+                .iter_mut()
+                .for_each(|g| g.iter_mut().for_each(|x| *x = 0.0));
+            let mut bw = 0f32;
+            for &i in chunk {
+                let x = train.row(i);
+                for ((zg, n), s2) in z.iter_mut().zip(&nets).zip(sc.iter_mut()) {
+                    *zg = n.forward_logit(x, s2);
+                }
+                let c = class_of(train, i);
+                let w = weight[c];
+                tot += f64::from(w * joint_loss(&z, c, &mut dz));
+                wsum += f64::from(w);
+                bw += w;
+                for (((n, s2), g), &d) in nets.iter().zip(sc.iter_mut()).zip(&mut grads).zip(&dz) {
+                    n.backward(x, s2, w * d, g);
+                }
+            }
+            step += 1;
+            for (((n, g), m), v) in nets.iter_mut().zip(&grads).zip(&mut ms).zip(&mut vs) {
+                adam_step(&mut n.p, g, m, v, step, lr, weight_decay, bw);
+            }
+        }
+        curve.train.push((tot / wsum.max(1.0)) as f32);
+        let vl = if vidx.is_empty() {
+            curve.train[epoch]
+        } else {
+            joint_mean_loss(&nets, val, &vidx, &weight, &mut sc)
+        };
+        curve.validation.push(vl);
+        // with a fixed epoch count the last epoch is kept
+        if fixed_epochs.is_some() || vl < best.0 {
+            best = (vl, nets.clone(), epoch);
+        } else if epoch >= best.2 + patience {
+            break;
+        }
+    }
+    curve.kept_epoch = best.2;
+    best.1
+        .into_iter()
+        .enumerate()
+        .map(|(g, n)| {
+            let name = names
+                .get(g)
+                .cloned()
+                .unwrap_or_else(|| format!("G{}", g + 1));
+            (
+                n,
+                Curve {
+                    name,
+                    ..curve.clone()
+                },
+            )
+        })
+        .collect()
 }
 
 /// The networks of a configuration: one per gesture (whole body) plus, when enabled, the
@@ -1246,14 +1465,38 @@ pub fn train_all(
         bar.set_style(st.progress_chars("=> "));
     }
     bar.set_prefix(format!("training {}", cfg.name));
+    let name_of = |r: &Role, m: usize| {
+        if members > 1 {
+            format!("{}.m{m}", role_name(r))
+        } else {
+            role_name(r)
+        }
+    };
+    // joint training: the gesture networks of each member at once (the first GESTURES roles
+    // are the gestures, see `roles`); entry m yields member m's networks in gesture order
+    let mut joint: Vec<std::vec::IntoIter<(TrainNet, Curve)>> = Vec::new();
+    if cfg.joint_gestures {
+        for m in 0..members {
+            let names: Vec<String> = rs.iter().take(GESTURES).map(|r| name_of(r, m)).collect();
+            bar.set_message(format!("gestures jointly, member {m}"));
+            // a member's gesture networks share their kept epoch: take gesture 0's
+            let fixed = epochs.and_then(|e| e.get(m).copied());
+            joint.push(train_joint(train, val, cfg, m, &names, fixed).into_iter());
+            bar.inc(GESTURES as u64);
+        }
+    }
     let mut out = Vec::new();
     for (k, r) in rs.iter().enumerate() {
         for m in 0..members {
-            let name = if members > 1 {
-                format!("{}.m{m}", role_name(r))
-            } else {
-                role_name(r)
+            let from_joint = match r {
+                Role::Gesture { .. } => joint.get_mut(m).and_then(|j| j.next()),
+                _ => None,
             };
+            if let Some((net, curve)) = from_joint {
+                out.push((*r, net, curve));
+                continue;
+            }
+            let name = name_of(r, m);
             bar.set_message(name.clone());
             let fixed = epochs.and_then(|e| e.get(k * members + m).copied());
             let (net, curve) = train_one(train, val, *r, cfg, member_index(k, m), &name, fixed);
@@ -1547,44 +1790,154 @@ mod tests {
         assert!(bad.validate().is_err());
     }
 
-    #[test]
-    fn hard_negative_weight_pushes_other_gestures_strokes_down() {
-        // gesture 0's stroke where a > 0.3, gesture 1's (hard negatives) where 0 < a <= 0.3,
-        // rest elsewhere: the border between the two strokes moves with the weight
+    /// 600 windows of 3 inputs `(a, b, 0.3)`, `a` and `b` uniform in [-1, 1), the stroke
+    /// label from `stroke(a, b)`, no phases.
+    fn toy_samples(seed: u64, stroke: impl Fn(f32, f32) -> Option<u8>) -> Samples {
         let mut s = Samples {
             dim: 3,
             ..Samples::default()
         };
-        let mut rng = Pcg32::seed_from_u64(2);
+        let mut rng = Pcg32::seed_from_u64(seed);
         for _ in 0..600 {
             let a = (rng.next_u32() % 1000) as f32 / 500.0 - 1.0;
             let b = (rng.next_u32() % 1000) as f32 / 500.0 - 1.0;
             s.x.extend([a, b, 0.3]);
-            s.stroke.push(if a > 0.3 {
+            s.stroke.push(stroke(a, b));
+            s.preparation.push(false);
+            s.retraction.push(false);
+        }
+        s
+    }
+
+    /// `better` with a fast Adam for the toy problems.
+    fn toy_adam(max_epochs: usize, patience: usize) -> TrainConfig {
+        TrainConfig {
+            optimizer: Optimizer::Adam {
+                lr: 0.01,
+                batch: 16,
+                max_epochs,
+                patience,
+                weight_decay: 0.0,
+            },
+            ..TrainConfig::better()
+        }
+    }
+
+    #[test]
+    fn joint_loss_is_softmax_cross_entropy_with_its_gradient() {
+        let z: [f32; GESTURES] = core::array::from_fn(|g| (g as f32 - 5.0) * 0.3);
+        for class in [0, 7, GESTURES] {
+            let mut dz = [0f32; GESTURES];
+            let l = joint_loss(&z, class, &mut dz);
+            // the definition, in f64
+            let e: Vec<f64> = z.iter().map(|&v| f64::from(v).exp()).collect();
+            let sum = e.iter().sum::<f64>() + 1.0;
+            let p = if class < GESTURES { e[class] } else { 1.0 } / sum;
+            assert!((f64::from(l) + p.ln()).abs() < 1e-5, "{class}: {l}");
+            // central differences
+            for g in 0..GESTURES {
+                let (mut a, mut b) = (z, z);
+                a[g] += 1e-2;
+                b[g] -= 1e-2;
+                let mut d = [0f32; GESTURES];
+                let num = (joint_loss(&a, class, &mut d) - joint_loss(&b, class, &mut d)) / 2e-2;
+                assert!(
+                    (num - dz[g]).abs() < 2e-3,
+                    "{class}/{g}: {num} vs {}",
+                    dz[g]
+                );
+            }
+        }
+        // large logits do not overflow
+        let mut dz = [0f32; GESTURES];
+        assert!(joint_loss(&[80.0; GESTURES], GESTURES, &mut dz).is_finite());
+        assert!(dz.iter().all(|d| d.is_finite()));
+    }
+
+    #[test]
+    fn joint_training_is_deterministic_and_ranks_the_gestures() {
+        // gesture 0 where a > 0.4, gesture 1 where a < -0.4, rest between
+        let s = toy_samples(3, |a, _| {
+            if a > 0.4 {
+                Some(0)
+            } else if a < -0.4 {
+                Some(1)
+            } else {
+                None
+            }
+        });
+        let cfg = TrainConfig {
+            joint_gestures: true,
+            ..toy_adam(25, 25)
+        };
+        cfg.validate().unwrap();
+        let names: Vec<String> = (0..GESTURES).map(|g| format!("g{g}")).collect();
+        let a = train_joint(&s, &s, &cfg, 0, &names, None);
+        let b = train_joint(&s, &s, &cfg, 0, &names, None);
+        assert_eq!(a.len(), GESTURES);
+        assert!(a.iter().zip(&b).all(|(x, y)| x.0.p == y.0.p));
+        assert_eq!(a[3].1.name, "g3");
+        let curve = &a[0].1;
+        assert!(curve.validation.last().unwrap() < &curve.validation[0]);
+        let mut sc = TrainNet::scratch();
+        let mut right = 0;
+        for i in 0..s.len() {
+            let y: Vec<f32> = a
+                .iter()
+                .map(|(n, _)| n.forward(s.row(i), &mut sc))
+                .collect();
+            let top = (0..GESTURES)
+                .max_by(|&p, &q| y[p].total_cmp(&y[q]))
+                .unwrap();
+            let fired = y[top] > 0.5;
+            right += usize::from(match s.stroke[i] {
+                Some(g) => fired && top == usize::from(g),
+                None => !fired,
+            });
+        }
+        assert!(right > 520, "{right}/600 windows ranked right");
+        // another member, other networks; a thesis optimiser or soft targets are refused
+        let c = train_joint(&s, &s, &cfg, 1, &names, None);
+        assert_ne!(c[0].0.p, a[0].0.p);
+        for bad in [
+            TrainConfig {
+                optimizer: TrainConfig::thesis().optimizer,
+                ..cfg.clone()
+            },
+            TrainConfig {
+                soft_margin: 3,
+                ..cfg.clone()
+            },
+        ] {
+            let e = bad.validate().unwrap_err().to_string();
+            assert!(e.contains("joint_gestures"), "{e}");
+        }
+        // a fixed epoch count trains exactly that many epochs
+        let f = train_joint(&s, &s, &cfg, 0, &names, Some(3));
+        assert_eq!((f[0].1.train.len(), f[0].1.kept_epoch), (3, 2));
+    }
+
+    #[test]
+    fn hard_negative_weight_pushes_other_gestures_strokes_down() {
+        // gesture 0's stroke where a > 0.3, gesture 1's (hard negatives) where 0 < a <= 0.3,
+        // rest elsewhere: the border between the two strokes moves with the weight
+        let s = toy_samples(2, |a, _| {
+            if a > 0.3 {
                 Some(0)
             } else if a > 0.0 {
                 Some(1)
             } else {
                 None
-            });
-            s.preparation.push(false);
-            s.retraction.push(false);
-        }
+            }
+        });
         let role = Role::Gesture {
             gesture: 0,
             hand: gesticam_core::gestures::Hand::Body,
         };
         let hard_mean = |w: f32| {
             let cfg = TrainConfig {
-                optimizer: Optimizer::Adam {
-                    lr: 0.01,
-                    batch: 16,
-                    max_epochs: 30,
-                    patience: 30,
-                    weight_decay: 0.0,
-                },
                 hard_negative_weight: w,
-                ..TrainConfig::better()
+                ..toy_adam(30, 30)
             };
             let (n, _) = train_one(&s, &s, role, &cfg, 0, "x", None);
             let mut sc = TrainNet::scratch();
