@@ -333,19 +333,20 @@ pub fn cv(a: &CvArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
         println!(
-            "{:<16} {:>8} {:>8} {:>8} {:>10} {:>9}   per-gesture F1 G1..G12",
-            "config", "macro", "arms", "micro", "train s", "µs/frame"
+            "{:<16} {:>8} {:>8} {:>8} {:>11} {:>10} {:>9}   per-gesture F1 G1..G12",
+            "config", "macro", "arms", "micro", "inst m/p", "train s", "µs/frame"
         );
         for r in &rows {
             let mean_s = r.train_seconds_per_fold.iter().sum::<f64>()
                 / r.train_seconds_per_fold.len().max(1) as f64;
             let pg: Vec<String> = r.per_gesture_f1.iter().map(|f| format!("{f:.2}")).collect();
             println!(
-                "{:<16} {:>8.3} {:>8.3} {:>8.3} {:>10.1} {:>9.2}   {}",
+                "{:<16} {:>8.3} {:>8.3} {:>8.3} {:>11} {:>10.1} {:>9.2}   {}",
                 r.config,
                 r.macro_f1,
                 r.arms_macro_f1,
                 r.micro_f1,
+                format!("{:.3}/{:.3}", r.instance_accuracy, r.instance_accuracy_peak),
                 mean_s,
                 r.us_per_frame,
                 pg.join(" ")

@@ -355,6 +355,15 @@ fn msrc12_unseen_subject() {
         ns / 1e3
     );
     assert!(s.macro_f1 > 0.3, "macro-F1 {}", s.macro_f1);
+    // instance accuracy: every tag counted once, far above chance (1 in 12)
+    let tags: usize = test.iter().map(|q| q.tags.len()).sum();
+    assert_eq!(c.instances as usize, tags);
+    assert!(
+        s.instance_accuracy > 0.4 && s.instance_accuracy_peak > 0.4,
+        "instance accuracy {} (mean) {} (peak)",
+        s.instance_accuracy,
+        s.instance_accuracy_peak
+    );
     let (cq, _) = m.evaluate(&test, true).unwrap();
     let sq = gesticam_host::eval::scores(&cq);
     assert!(
