@@ -15,6 +15,10 @@
 //! *peak* — the gesture holding the single highest score of those frames is the tag's. The
 //! networks are trained to fire on the stroke (a few frames around the tag), so most of the 30
 //! frames precede what they look for, which the mean reading counts against them.
+//!
+//! Stray events: unmatched events with no tag of any gesture within [`TOLERANCE`] frames —
+//! false alarms at rest or between gestures rather than near misses — counted per gesture and
+//! per minute of recording (30 frames per second).
 
 use crate::features::{ARM_GESTURES, GESTURE_NAMES, GESTURES, TagFrame};
 use serde::Serialize;
@@ -42,6 +46,10 @@ pub struct Counts {
     pub instances_correct: u32,
     /// Of them, those whose single highest score was their own gesture's.
     pub instances_correct_peak: u32,
+    /// Stray events per gesture (unmatched, no tag of any gesture within the tolerance).
+    pub stray: [u32; GESTURES],
+    /// Frames evaluated (for stray events per minute; 0 when the caller does not count them).
+    pub frames: u64,
 }
 
 impl Counts {
@@ -58,6 +66,10 @@ impl Counts {
         self.instances += o.instances;
         self.instances_correct += o.instances_correct;
         self.instances_correct_peak += o.instances_correct_peak;
+        for g in 0..GESTURES {
+            self.stray[g] += o.stray[g];
+        }
+        self.frames += o.frames;
     }
 
     /// Adds one sequence's instances: `scores[t]` are frame `t`'s per-gesture scores (`None`
@@ -112,9 +124,12 @@ pub fn match_events(events: &[(usize, u8)], tags: &[TagFrame]) -> Counts {
             c.tp[events[ei].1 as usize] += 1;
         }
     }
-    for (ei, &(_, g)) in events.iter().enumerate() {
+    for (ei, &(ef, g)) in events.iter().enumerate() {
         if !e_used[ei] {
             c.fp[g as usize] += 1;
+            if tags.iter().all(|t| ef.abs_diff(t.frame) > TOLERANCE) {
+                c.stray[g as usize] += 1;
+            }
         }
     }
     for (ti, t) in tags.iter().enumerate() {
@@ -148,6 +163,8 @@ pub struct Prf {
     pub recall: f64,
     /// F1.
     pub f1: f64,
+    /// Stray events (see the module documentation).
+    pub stray: u32,
 }
 
 /// The scores of an evaluation.
@@ -163,6 +180,8 @@ pub struct Scores {
     pub instance_accuracy: f64,
     /// Instance accuracy, peak reading.
     pub instance_accuracy_peak: f64,
+    /// Stray events per minute of recording, all gestures (0 when no frames were counted).
+    pub stray_per_minute: f64,
     /// Per gesture.
     pub per_gesture: Vec<Prf>,
 }
@@ -203,6 +222,7 @@ pub fn scores(c: &Counts) -> Scores {
                 precision: p,
                 recall: r,
                 f1: f,
+                stray: c.stray[g],
             }
         })
         .collect();
@@ -214,6 +234,11 @@ pub fn scores(c: &Counts) -> Scores {
             / ARM_GESTURES.len() as f64,
         instance_accuracy: ratio(c.instances_correct, c.instances),
         instance_accuracy_peak: ratio(c.instances_correct_peak, c.instances),
+        stray_per_minute: if c.frames > 0 {
+            f64::from(c.stray.iter().sum::<u32>()) * 1800.0 / c.frames as f64
+        } else {
+            0.0
+        },
         per_gesture: per,
     }
 }
@@ -237,20 +262,26 @@ pub fn report(s: &Scores, c: &Counts) -> String {
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "{:<20} {:>5} {:>6} {:>7} {:>9} {:>6} {:>6}",
-        "gesture", "tags", "events", "matched", "precision", "recall", "F1"
+        "{:<20} {:>5} {:>6} {:>7} {:>9} {:>6} {:>6} {:>6}",
+        "gesture", "tags", "events", "matched", "precision", "recall", "F1", "stray"
     );
     for p in &s.per_gesture {
         let _ = writeln!(
             o,
-            "{:<20} {:>5} {:>6} {:>7} {:>9.3} {:>6.3} {:>6.3}",
-            p.gesture, p.tags, p.events, p.matched, p.precision, p.recall, p.f1
+            "{:<20} {:>5} {:>6} {:>7} {:>9.3} {:>6.3} {:>6.3} {:>6}",
+            p.gesture, p.tags, p.events, p.matched, p.precision, p.recall, p.f1, p.stray
         );
     }
     let _ = writeln!(
         o,
         "macro-F1 {:.3}   micro-F1 {:.3}   arms-only macro-F1 {:.3}   instance accuracy {:.3} (mean) {:.3} (peak)",
         s.macro_f1, s.micro_f1, s.arms_macro_f1, s.instance_accuracy, s.instance_accuracy_peak
+    );
+    let _ = writeln!(
+        o,
+        "stray events (no tag within {TOLERANCE} frames): {} in all, {:.2} per minute",
+        c.stray.iter().sum::<u32>(),
+        s.stray_per_minute
     );
     let _ = writeln!(
         o,
@@ -292,6 +323,17 @@ mod tests {
         assert_eq!(c.fn_[1], 1);
         assert_eq!(c.confusion[1][2], 1);
         assert_eq!(c.confusion[0][0], 2);
+        // 200 is far from every tag (stray); 300 sits on a tag of another gesture (not stray)
+        assert_eq!((c.stray[0], c.stray[2]), (1, 0));
+        // exactly 15 frames from a tag of another gesture is near, 16 is stray
+        assert_eq!(match_events(&[(115, 3)], &[tag(100, 0)]).stray[3], 0);
+        assert_eq!(match_events(&[(116, 3)], &[tag(100, 0)]).stray[3], 1);
+        let mut per = Counts {
+            frames: 3600,
+            ..c.clone()
+        };
+        per.add(&Counts::default());
+        assert!((scores(&per).stray_per_minute - 0.5).abs() < 1e-12);
         // exactly 15 frames matches, 16 does not
         assert_eq!(match_events(&[(115, 0)], &[tag(100, 0)]).tp[0], 1);
         assert_eq!(match_events(&[(116, 0)], &[tag(100, 0)]).tp[0], 0);

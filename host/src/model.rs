@@ -288,6 +288,7 @@ impl Model {
             let (_, fs) = self.run_with(s, fixed, d, true)?;
             let per: Vec<_> = fs.iter().map(|f| f.map(|(g, _, _)| g)).collect();
             one.add_instances(&per, &s.tags);
+            one.frames = s.frames.len() as u64;
             c.add(&one);
         }
         Ok((c, ns as f64 / frames.max(1) as f64))

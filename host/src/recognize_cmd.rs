@@ -243,10 +243,12 @@ struct CvRow {
     micro_f1: f64,
     instance_accuracy: f64,
     instance_accuracy_peak: f64,
+    stray_per_minute: f64,
     fold_macro_f1: Vec<f64>,
     train_seconds_per_fold: Vec<f64>,
     us_per_frame: f64,
     per_gesture_f1: Vec<f64>,
+    per_gesture_stray: Vec<u32>,
 }
 
 /// Runs `gesticam cv`.
@@ -313,10 +315,12 @@ pub fn cv(a: &CvArgs) -> Result<()> {
                 micro_f1: s.micro_f1,
                 instance_accuracy: s.instance_accuracy,
                 instance_accuracy_peak: s.instance_accuracy_peak,
+                stray_per_minute: s.stray_per_minute,
                 fold_macro_f1: f,
                 train_seconds_per_fold: secs.clone(),
                 us_per_frame: us,
                 per_gesture_f1: s.per_gesture.iter().map(|p| p.f1).collect(),
+                per_gesture_stray: s.per_gesture.iter().map(|p| p.stray).collect(),
             });
         };
         push(cfg.name.clone(), &pooled, fold_f1, ns / 1e3);
