@@ -283,7 +283,9 @@ impl Model {
             ns += t0.elapsed().as_nanos();
             frames += s.frames.len();
             let mut one = match_events(&ev, &s.tags);
-            // instance accuracy from the same recogniser's scores (a second, untimed run)
+            // instance accuracy from the same recogniser's scores: a second, untimed run, so
+            // the time per frame stays the recogniser's alone (keeping the scores in the timed
+            // run measured 3.8-5.2 against 3.6-4.5 µs per frame, eval of p07-p08, four runs each)
             let d = self.manifest.decider()?;
             let (_, fs) = self.run_with(s, fixed, d, true)?;
             let per: Vec<_> = fs.iter().map(|f| f.map(|(g, _, _)| g)).collect();
