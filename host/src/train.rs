@@ -91,8 +91,9 @@ pub struct TrainConfig {
     /// Features the networks see (full).
     pub features: FeatureSet,
     /// Output gate (default: fixed-rate, a pose every 9th frame — lower 0, upper `f32::MAX`,
-    /// idle 9, min interval 9 — so a window of 5 poses 9 frames apart is scored every 9th
-    /// frame ([`fixed_rate`]); `round2` used `dense(6)`, 6 interleaved copies of a pose every
+    /// idle 9, min interval 9 — in 3 staggered copies, so a window of 5 poses 9 frames apart
+    /// is scored every 3rd frame ([`staggered`]`(9, 3)`; `round4` scored every 9th frame,
+    /// [`fixed_rate`]`(9)`); `round2` used `dense(6)`, 6 interleaved copies of a pose every
     /// 6th frame, scored at every frame; the `with-gate` preset uses the motion gate: lower
     /// 0.8, upper 4.0, idle 15).
     pub gate: GateConfig,
@@ -156,8 +157,8 @@ pub struct TrainConfig {
     pub peak_grid: Vec<u32>,
     /// Per-gesture refractory periods tried on the validation subjects, frames (empty: none).
     pub gesture_refractory_grid: Vec<u32>,
-    /// Staggered gate copies used to cut *training* windows (0: as many as the gate's
-    /// `interleave`). With a fixed-rate gate every `n` frames, `n` gives a window ending at every
+    /// Staggered gate copies used to cut *training* windows (1 in `better`: one phase, though
+    /// the recogniser runs 3; 0: as many as the gate's `interleave`). With a fixed-rate gate every `n` frames, `n` gives a window ending at every
     /// frame: `n` times the examples, each a window the recogniser would see at another phase.
     pub train_interleave: u32,
     /// Polyak averaging (Adam only): the network validated and kept is an exponential moving
@@ -209,14 +210,27 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The better configuration (issue 5, fourth round): [`TrainConfig::round3`] with early
-    /// stopping and the decision settings chosen on **three** held-out subjects instead of two
-    /// (then refit on all), on the 42 features of `features` (round 4 added the hands'
-    /// distances from the head and from each other and their mirror asymmetry). Chosen on the
-    /// inner cross-validation over p01–p08 (BENCHMARKS.md).
+    /// The better configuration (issue 5, seventh round): [`TrainConfig::round4`] scored every
+    /// 3rd frame. The 9-frame gate runs in 3 staggered copies ([`staggered`]`(9, 3)`), so a
+    /// window of 5 poses 9 frames apart ends at every 3rd frame instead of every 9th; the
+    /// training windows are cut at one phase as before (`train_interleave = 1`). Chosen on the
+    /// inner cross-validation over p01–p08 by a paired test over five seeds (BENCHMARKS.md).
     pub fn better() -> Self {
         TrainConfig {
             name: "better".into(),
+            gate: staggered(9, 3),
+            train_interleave: 1,
+            ..TrainConfig::round4()
+        }
+    }
+
+    /// `better` of the fourth round: [`TrainConfig::round3`] with early stopping and the
+    /// decision settings chosen on **three** held-out subjects instead of two (then refit on
+    /// all), on the 42 features of `features` (round 4 added the hands' distances from the
+    /// head and from each other and their mirror asymmetry); scored every 9th frame.
+    pub fn round4() -> Self {
+        TrainConfig {
+            name: "round4".into(),
             validation_subjects: 3,
             ..TrainConfig::round3()
         }
@@ -321,8 +335,8 @@ impl TrainConfig {
         }
     }
 
-    /// A named built-in configuration: `better`, `round2` and `round3` (the second and third
-    /// rounds' `better`),
+    /// A named built-in configuration: `better`, `round2`, `round3` and `round4` (the second to
+    /// fourth rounds' `better`; `round4` is today's scored every 9th frame only),
     /// `thesis`, `previous` (see [`TrainConfig::previous`]), `stride` (`round2` scored every
     /// 6th frame only, trained on those windows), or an ablation of `better`: `no-features`
     /// (thesis features), `with-gate` (the motion gate instead of fixed-rate windows),
@@ -357,6 +371,7 @@ impl TrainConfig {
             },
             "round2" => TrainConfig::round2(),
             "round3" => TrainConfig::round3(),
+            "round4" => TrainConfig::round4(),
             "stride" => TrainConfig {
                 name: name.into(),
                 gate: fixed_rate(6),
@@ -386,7 +401,7 @@ impl TrainConfig {
             },
             "previous" => TrainConfig::previous(),
             other => bail!(
-                "unknown configuration {other:?} (better, round2, round3, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing)"
+                "unknown configuration {other:?} (better, round2, round3, round4, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing)"
             ),
         })
     }
@@ -446,8 +461,14 @@ impl TrainConfig {
 /// [`fixed_rate`] in `n` staggered copies: a window of poses `n` frames apart ends at every
 /// frame (the networks run at every frame instead of every `n`-th).
 pub fn dense(n: u32) -> GateConfig {
+    staggered(n, n)
+}
+
+/// [`fixed_rate`] in `copies` staggered copies (copy `k` starts at frame `k·n/copies`): a
+/// window ends at every `n/copies`-th frame.
+pub fn staggered(n: u32, copies: u32) -> GateConfig {
     GateConfig {
-        interleave: n,
+        interleave: copies,
         ..fixed_rate(n)
     }
 }
@@ -2052,20 +2073,40 @@ mod tests {
         assert!(TrainConfig::named("nope").is_err());
         assert!(!TrainConfig::named("no-phase").unwrap().phase_networks);
         assert!(TrainConfig::named("thesis").unwrap().oversample_positives);
-        // better is round2 with 9-frame windows and three averaged sets; the historical
-        // presets keep one set
+        // better is round2 with 9-frame windows and three averaged sets, three validation
+        // subjects (round4), scored every 3rd frame; the historical presets keep one set
         let b = TrainConfig::named("better").unwrap();
         assert_eq!((b.ensemble, b.negatives, b.gate.idle_frames), (3, 7000, 9));
         assert_eq!(b.validation_subjects, 3);
         let r3 = TrainConfig::named("round3").unwrap();
+        let r4 = TrainConfig::named("round4").unwrap();
         assert_eq!(
             TrainConfig {
-                name: "better".into(),
+                name: "round4".into(),
                 validation_subjects: 3,
                 ..r3
             },
+            r4
+        );
+        assert_eq!((r4.gate, r4.train_interleave), (fixed_rate(9), 0));
+        assert_eq!(
+            TrainConfig {
+                name: "better".into(),
+                gate: staggered(9, 3),
+                train_interleave: 1,
+                ..r4
+            },
             b
         );
+        // training windows at one phase, run time at three: copies start at 0, 3, 6
+        assert_eq!((b.gate.interleave, training_gate(&b).interleave), (3, 1));
+        assert_eq!([0, 1, 2].map(|k| b.gate.copy_start(k)), [0, 3, 6]);
+        // round 6's il3 TOML is today's better
+        let il3 = TrainConfig::from_toml(
+            "name = \"better\"\ntrain_interleave = 1\n[gate]\nlower = 0.0\nupper = 3.4028235e38\nidle_frames = 9\nmin_interval_frames = 9\ninterleave = 3\n",
+        )
+        .unwrap();
+        assert_eq!(il3, b);
         for n in ["round2", "previous", "thesis", "stride", "no-ensemble"] {
             assert_eq!(TrainConfig::named(n).unwrap().ensemble, 1, "{n}");
         }
