@@ -158,8 +158,9 @@ pub struct TrainConfig {
     /// Per-gesture refractory periods tried on the validation subjects, frames (empty: none).
     pub gesture_refractory_grid: Vec<u32>,
     /// Staggered gate copies used to cut *training* windows (1 in `better`: one phase, though
-    /// the recogniser runs 3; 0: as many as the gate's `interleave`). With a fixed-rate gate every `n` frames, `n` gives a window ending at every
-    /// frame: `n` times the examples, each a window the recogniser would see at another phase.
+    /// the recogniser runs 3; 0: as many as the gate's `interleave`). With a fixed-rate gate
+    /// every `n` frames, `n` gives a window ending at every frame: `n` times the examples,
+    /// each a window the recogniser would see at another phase.
     pub train_interleave: u32,
     /// Polyak averaging (Adam only): the network validated and kept is an exponential moving
     /// average of the weights with this decay per mini-batch step (0 = off, the raw weights).
@@ -464,7 +465,8 @@ pub fn dense(n: u32) -> GateConfig {
     staggered(n, n)
 }
 
-/// [`fixed_rate`] in `copies` staggered copies (copy `k` starts at frame `k·n/copies`): a
+/// [`fixed_rate`] in `copies` staggered copies: copy `k` starts at frame `k·max(1, n /
+/// copies)` (integer division, `GateConfig::copy_start`), so with `copies` dividing `n` a
 /// window ends at every `n/copies`-th frame.
 pub fn staggered(n: u32, copies: u32) -> GateConfig {
     GateConfig {
