@@ -26,8 +26,9 @@ pub struct GateConfig {
     /// large `upper` this turns the gate into fixed-rate subsampling).
     pub min_interval_frames: u32,
     /// Staggered copies of the gate the recogniser runs, 1 to
-    /// [`MAX_INTERLEAVE`] (default 1). Copy `k` starts at frame [`GateConfig::copy_start`]
-    /// `= k · max(1, min_interval_frames / interleave)`, each feeds its own window: with
+    /// [`MAX_INTERLEAVE`] (default 1). Copy `k` starts [`GateConfig::copy_start`]
+    /// `= k · max(1, min_interval_frames / interleave)` frames into every run of poses (after
+    /// the stream's first pose and after every gap), each feeds its own window: with
     /// fixed-rate gating every `n` frames and `n` copies, a window of `K` poses `n` frames apart
     /// ends at every frame; with `n / m` copies (`m` dividing `n`), at every `m`-th frame. The
     /// gate itself ignores this field.
@@ -43,7 +44,7 @@ fn one() -> u32 {
 }
 
 impl GateConfig {
-    /// The frame at which staggered copy `k` starts: `k · max(1, min_interval_frames /
+    /// Frames into a run of poses at which staggered copy `k` starts: `k · max(1, min_interval_frames /
     /// interleave)` (integer division), so the copies of a fixed-rate gate are spread evenly
     /// over its interval, and copies of a gate with `interleave ≥ min_interval_frames` start
     /// on consecutive frames.

@@ -10,8 +10,9 @@
 //!
 //! Guarantees:
 //! - Causal: the output at frame `t` depends only on poses `≤ t`.
-//! - With `interleave = c`, `c` staggered gate copies (copy `k` starts at frame
-//!   `GateConfig::copy_start(k)`) feed `c` windows; the networks score whichever window a pose
+//! - With `interleave = c`, `c` staggered gate copies (copy `k` starts
+//!   `GateConfig::copy_start(k)` frames into every run of poses — from the stream's first pose
+//!   and again after every gap; until then it counts the frames as gap) feed `c` windows; the networks score whichever window a pose
 //!   was just emitted into, so with fixed-rate gating every `n` frames a window of `K` poses `n`
 //!   frames apart ends at every frame (`c = n`) or every `n / c`-th frame.
 //! - [`Recognizer::push`] is O(networks · parameters), allocates nothing and never panics. A
@@ -433,6 +434,9 @@ pub struct Recognizer<
     copies: usize,
     starts: [usize; MAX_INTERLEAVE],
     frame: u32,
+    /// Frame of the first pose of the current run (poses since the stream's start or the last
+    /// gap); copy `k` waits `starts[k]` frames after it.
+    run_start: Option<u32>,
     nets: &'a [Net],
     roles: &'a [Role],
     outputs: [f32; N],
@@ -489,6 +493,7 @@ where
             copies: (gate.interleave as usize).clamp(1, MAX_INTERLEAVE),
             starts: core::array::from_fn(|k| gate.copy_start(k)),
             frame: 0,
+            run_start: None,
             nets,
             roles,
             outputs: [0.0; N],
@@ -549,12 +554,21 @@ where
         let mut decision = Decision::Gap;
         match pose {
             None => {
+                self.run_start = None;
                 for g in self.gates.iter_mut().take(copies) {
                     g.gap();
                 }
             }
             Some(p) => {
                 let z = self.norm.apply(p);
+                // a pose holding NaN/∞ is a gap: it ends the run
+                let run_start = if z.iter().all(|v| v.is_finite()) {
+                    *self.run_start.get_or_insert(frame)
+                } else {
+                    self.run_start = None;
+                    frame
+                };
+                let into_run = frame.saturating_sub(run_start) as usize;
                 let mut first = true;
                 for ((g, w), &start) in self
                     .gates
@@ -563,8 +577,11 @@ where
                     .zip(&self.starts)
                     .take(copies)
                 {
-                    // copy k starts at frame k · max(1, min interval / copies)
-                    if (frame as usize) < start {
+                    // copy k starts k · max(1, min interval / copies) frames into every run of
+                    // poses, so the copies stay staggered after leading or long gaps (which
+                    // would otherwise let every copy emit on the same first pose)
+                    if into_run < start {
+                        g.gap();
                         continue;
                     }
                     let d = g.push(&z);
@@ -843,6 +860,48 @@ mod tests {
             [g.copy_start(0), g.copy_start(1), g.copy_start(2)],
             [0, 1, 2]
         );
+    }
+
+    #[test]
+    fn staggered_copies_stay_staggered_after_leading_and_long_gaps() {
+        // a 9-frame gate in 3 copies over 20 gap frames (as every MSRC-12 recording begins),
+        // 27 poses, a 12-frame gap (NaN poses), 27 poses: in every run the networks run on
+        // every 3rd pose from the run's first, not on every 9th (copies in step)
+        let nets = [Counter(core::cell::Cell::new(0))];
+        let roles = [Role::Preparation];
+        let gate = GateConfig {
+            lower: 0.0,
+            upper: f32::MAX,
+            idle_frames: 9,
+            min_interval_frames: 9,
+            interleave: 3,
+        };
+        let mut r = Recognizer::<4, 1, 4, 2, 8, Counter>::new(
+            PoseNorm::IDENTITY,
+            gate,
+            &nets,
+            &roles,
+            decider(false),
+        )
+        .unwrap();
+        let mut runs = [[false; 27]; 2];
+        for _ in 0..20 {
+            r.push(None);
+        }
+        for (i, run) in runs.iter_mut().enumerate() {
+            if i == 1 {
+                for _ in 0..12 {
+                    r.push(Some(&[f32::NAN; 4]));
+                }
+            }
+            for (t, hit) in run.iter_mut().enumerate() {
+                let before = nets[0].0.get();
+                r.push(Some(&[t as f32, 0.0, 0.0, 0.0]));
+                *hit = nets[0].0.get() > before;
+            }
+        }
+        let every3 = core::array::from_fn::<bool, 27, _>(|t| t % 3 == 0);
+        assert_eq!(runs, [every3, every3]);
     }
 
     #[test]

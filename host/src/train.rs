@@ -782,7 +782,7 @@ impl Samples {
 }
 
 /// Runs the core's gate copies and windows over each sequence exactly as the recogniser does
-/// (copy `k` of `gate.interleave` starts at frame `k`) and collects every window a pose was
+/// (copy `k` of `gate.interleave` starts `gate.copy_start(k)` frames into every run of poses) and collects every window a pose was
 /// emitted into, once full, labelled with the frame's targets.
 pub fn windows<const F: usize, const I: usize>(
     seqs: &[Sequence],
@@ -808,16 +808,27 @@ pub fn windows<const F: usize, const I: usize>(
             gates.push(Gate::<F>::new(one).map_err(|e| anyhow::anyhow!("gate: {e}"))?);
         }
         let mut ws = vec![Window::<F, WINDOW>::default(); copies];
+        // first frame of the current run of poses: copy k starts copy_start(k) frames into
+        // every run, as in the core's recogniser
+        let mut run_start: Option<usize> = None;
         for (t, f) in seq.frames.iter().enumerate() {
             let Some(f) = f else {
+                run_start = None;
                 gates.iter_mut().for_each(|g| {
                     g.gap();
                 });
                 continue;
             };
             let z = norm.apply(&project::<F>(f));
+            let start = if z.iter().all(|v| v.is_finite()) {
+                *run_start.get_or_insert(t)
+            } else {
+                run_start = None;
+                t
+            };
             for (k, (g, w)) in gates.iter_mut().zip(ws.iter_mut()).enumerate() {
-                if t < gate.copy_start(k) {
+                if t - start < gate.copy_start(k) {
+                    g.gap();
                     continue;
                 }
                 if g.push(&z) == Decision::Emit {
@@ -1607,6 +1618,30 @@ mod tests {
                 .len()
         };
         assert_eq!((count(&one), count(&all)), (3, 24));
+    }
+
+    #[test]
+    fn training_copies_cut_different_windows_after_leading_gaps() {
+        // every MSRC-12 recording begins with about 20 gap frames: the 3 training copies of a
+        // 9-frame gate must still cut windows 3 frames apart, not the same window 3 times
+        let mut seq = toy_seq();
+        seq.frames.splice(0..0, std::iter::repeat_n(None, 20));
+        let norm = fit_norm::<FULL>(std::slice::from_ref(&seq));
+        let cfg = TrainConfig {
+            train_interleave: 3,
+            ..TrainConfig::better()
+        };
+        let s =
+            windows::<FULL, I_FULL>(std::slice::from_ref(&seq), &norm, training_gate(&cfg), &cfg)
+                .unwrap();
+        let rows: Vec<&[f32]> = (0..s.len()).map(|i| s.row(i)).collect();
+        for (i, a) in rows.iter().enumerate() {
+            for b in &rows[i + 1..] {
+                assert_ne!(a, b, "two copies cut the same window");
+            }
+        }
+        // 60 poses from frame 20: copy k's first full window ends 36 + 3k poses in
+        assert_eq!(s.len(), 8);
     }
 
     #[test]
