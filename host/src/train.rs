@@ -91,11 +91,11 @@ pub struct TrainConfig {
     /// Features the networks see (full).
     pub features: FeatureSet,
     /// Output gate (default: fixed-rate, a pose every 9th frame — lower 0, upper `f32::MAX`,
-    /// idle 9, min interval 9 — in 3 staggered copies, so a window of 5 poses 9 frames apart
-    /// is scored every 3rd frame ([`staggered`]`(9, 3)`; `round4` scored every 9th frame,
-    /// [`fixed_rate`]`(9)`); `round2` used `dense(6)`, 6 interleaved copies of a pose every
-    /// 6th frame, scored at every frame; the `with-gate` preset uses the motion gate: lower
-    /// 0.8, upper 4.0, idle 15).
+    /// idle 9, min interval 9 — so a window of 5 poses 9 frames apart is scored every 9th
+    /// frame ([`fixed_rate`]`(9)`); `round7` runs it in 3 staggered copies and scores every
+    /// 3rd frame ([`staggered`]`(9, 3)`); `round2` used `dense(6)`, 6 interleaved copies of a
+    /// pose every 6th frame, scored at every frame; the `with-gate` preset uses the motion
+    /// gate: lower 0.8, upper 4.0, idle 15).
     pub gate: GateConfig,
     /// Frames before an action point labelled as the gesture's stroke (6).
     pub stroke_before: usize,
@@ -157,8 +157,8 @@ pub struct TrainConfig {
     pub peak_grid: Vec<u32>,
     /// Per-gesture refractory periods tried on the validation subjects, frames (empty: none).
     pub gesture_refractory_grid: Vec<u32>,
-    /// Staggered gate copies used to cut *training* windows (1 in `better`: one phase, though
-    /// the recogniser runs 3; 0: as many as the gate's `interleave`). With a fixed-rate gate
+    /// Staggered gate copies used to cut *training* windows (0, the default: as many as the
+    /// gate's `interleave`; 1 in `round7`: one phase, though the recogniser runs 3). With a fixed-rate gate
     /// every `n` frames, `n` gives a window ending at every frame: `n` times the examples,
     /// each a window the recogniser would see at another phase.
     pub train_interleave: u32,
@@ -211,14 +211,25 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The better configuration (issue 5, seventh round): [`TrainConfig::round4`] scored every
-    /// 3rd frame. The 9-frame gate runs in 3 staggered copies ([`staggered`]`(9, 3)`), so a
-    /// window of 5 poses 9 frames apart ends at every 3rd frame instead of every 9th; the
-    /// training windows are cut at one phase as before (`train_interleave = 1`). Chosen on the
-    /// inner cross-validation over p01–p08 by a paired test over five seeds (BENCHMARKS.md).
+    /// The better configuration: [`TrainConfig::round4`] (issue 5, fourth round; BENCHMARKS.md
+    /// round 8). Round 7 had adopted [`TrainConfig::round7`], but its evidence came from gate
+    /// copies that ran in step (every MSRC-12 recording begins with gap frames); once the
+    /// copies were fixed, scoring every 3rd frame no longer beat round 4 in the paired test.
     pub fn better() -> Self {
         TrainConfig {
             name: "better".into(),
+            ..TrainConfig::round4()
+        }
+    }
+
+    /// `better` of the seventh round: [`TrainConfig::round4`] scored every 3rd frame. The
+    /// 9-frame gate runs in 3 staggered copies ([`staggered`]`(9, 3)`), so a window of 5 poses
+    /// 9 frames apart ends at every 3rd frame instead of every 9th; the training windows are
+    /// cut at one phase (`train_interleave = 1`). Round 7 measured it with the copies in step
+    /// (scored every 9th frame, three times); since the copy-start fix it does what it says.
+    pub fn round7() -> Self {
+        TrainConfig {
+            name: "round7".into(),
             gate: staggered(9, 3),
             train_interleave: 1,
             ..TrainConfig::round4()
@@ -336,8 +347,9 @@ impl TrainConfig {
         }
     }
 
-    /// A named built-in configuration: `better`, `round2`, `round3` and `round4` (the second to
-    /// fourth rounds' `better`; `round4` is today's scored every 9th frame only),
+    /// A named built-in configuration: `better`, `round2`, `round3`, `round4` and `round7` (the
+    /// second to fourth and the seventh rounds' `better`; `better` is `round4`, `round7` is it
+    /// scored every 3rd frame),
     /// `thesis`, `previous` (see [`TrainConfig::previous`]), `stride` (`round2` scored every
     /// 6th frame only, trained on those windows), or an ablation of `better`: `no-features`
     /// (thesis features), `with-gate` (the motion gate instead of fixed-rate windows),
@@ -373,6 +385,7 @@ impl TrainConfig {
             "round2" => TrainConfig::round2(),
             "round3" => TrainConfig::round3(),
             "round4" => TrainConfig::round4(),
+            "round7" => TrainConfig::round7(),
             "stride" => TrainConfig {
                 name: name.into(),
                 gate: fixed_rate(6),
@@ -402,7 +415,7 @@ impl TrainConfig {
             },
             "previous" => TrainConfig::previous(),
             other => bail!(
-                "unknown configuration {other:?} (better, round2, round3, round4, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing)"
+                "unknown configuration {other:?} (better, round2, round3, round4, round7, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing)"
             ),
         })
     }
@@ -2111,7 +2124,7 @@ mod tests {
         assert!(!TrainConfig::named("no-phase").unwrap().phase_networks);
         assert!(TrainConfig::named("thesis").unwrap().oversample_positives);
         // better is round2 with 9-frame windows and three averaged sets, three validation
-        // subjects (round4), scored every 3rd frame; the historical presets keep one set
+        // subjects: round4, scored every 9th frame; round7 is it scored every 3rd frame
         let b = TrainConfig::named("better").unwrap();
         assert_eq!((b.ensemble, b.negatives, b.gate.idle_frames), (3, 7000, 9));
         assert_eq!(b.validation_subjects, 3);
@@ -2128,22 +2141,30 @@ mod tests {
         assert_eq!((r4.gate, r4.train_interleave), (fixed_rate(9), 0));
         assert_eq!(
             TrainConfig {
-                name: "better".into(),
+                name: "round4".into(),
+                ..b.clone()
+            },
+            r4
+        );
+        let r7 = TrainConfig::named("round7").unwrap();
+        assert_eq!(
+            TrainConfig {
+                name: "round7".into(),
                 gate: staggered(9, 3),
                 train_interleave: 1,
                 ..r4
             },
-            b
+            r7
         );
-        // training windows at one phase, run time at three: copies start at 0, 3, 6
-        assert_eq!((b.gate.interleave, training_gate(&b).interleave), (3, 1));
-        assert_eq!([0, 1, 2].map(|k| b.gate.copy_start(k)), [0, 3, 6]);
-        // round 6's il3 TOML is today's better
+        // training windows at one phase, run time at three: copies start 0, 3, 6 frames in
+        assert_eq!((r7.gate.interleave, training_gate(&r7).interleave), (3, 1));
+        assert_eq!([0, 1, 2].map(|k| r7.gate.copy_start(k)), [0, 3, 6]);
+        // round 6's il3 TOML is round7
         let il3 = TrainConfig::from_toml(
-            "name = \"better\"\ntrain_interleave = 1\n[gate]\nlower = 0.0\nupper = 3.4028235e38\nidle_frames = 9\nmin_interval_frames = 9\ninterleave = 3\n",
+            "name = \"round7\"\ntrain_interleave = 1\n[gate]\nlower = 0.0\nupper = 3.4028235e38\nidle_frames = 9\nmin_interval_frames = 9\ninterleave = 3\n",
         )
         .unwrap();
-        assert_eq!(il3, b);
+        assert_eq!(il3, r7);
         for n in ["round2", "previous", "thesis", "stride", "no-ensemble"] {
             assert_eq!(TrainConfig::named(n).unwrap().ensemble, 1, "{n}");
         }
