@@ -44,10 +44,10 @@ fn one() -> u32 {
 }
 
 impl GateConfig {
-    /// Frames into a run of poses at which staggered copy `k` starts: `k · max(1, min_interval_frames /
-    /// interleave)` (integer division), so the copies of a fixed-rate gate are spread evenly
-    /// over its interval, and copies of a gate with `interleave ≥ min_interval_frames` start
-    /// on consecutive frames.
+    /// Frames into a run of poses at which staggered copy `k` starts: `k · max(1,
+    /// min_interval_frames / interleave)` (integer division), so the copies of a fixed-rate
+    /// gate are spread evenly over its interval, and copies of a gate with `interleave ≥
+    /// min_interval_frames` start on consecutive frames.
     pub fn copy_start(&self, k: usize) -> usize {
         let step = (self.min_interval_frames / self.interleave.max(1)).max(1);
         k.saturating_mul(step as usize)

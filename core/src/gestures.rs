@@ -12,8 +12,8 @@
 //! - Causal: the output at frame `t` depends only on poses `≤ t`.
 //! - With `interleave = c`, `c` staggered gate copies (copy `k` starts
 //!   `GateConfig::copy_start(k)` frames into every run of poses — from the stream's first pose
-//!   and again after every gap; until then it counts the frames as gap) feed `c` windows; the networks score whichever window a pose
-//!   was just emitted into, so with fixed-rate gating every `n` frames a window of `K` poses `n`
+//!   and again after every gap; until then it counts the frames as gap) feed `c` windows; the
+//!   networks score whichever window a pose was just emitted into, so with fixed-rate gating every `n` frames a window of `K` poses `n`
 //!   frames apart ends at every frame (`c = n`) or every `n / c`-th frame.
 //! - [`Recognizer::push`] is O(networks · parameters), allocates nothing and never panics. A
 //!   missing pose (`None`) or one holding NaN/∞ is a gap: the networks are not run, their last

@@ -158,9 +158,9 @@ pub struct TrainConfig {
     /// Per-gesture refractory periods tried on the validation subjects, frames (empty: none).
     pub gesture_refractory_grid: Vec<u32>,
     /// Staggered gate copies used to cut *training* windows (0, the default: as many as the
-    /// gate's `interleave`; 1 in `round7`: one phase, though the recogniser runs 3). With a fixed-rate gate
-    /// every `n` frames, `n` gives a window ending at every frame: `n` times the examples,
-    /// each a window the recogniser would see at another phase.
+    /// gate's `interleave`; 1 in `round7`: one phase, though the recogniser runs 3). With a
+    /// fixed-rate gate every `n` frames, `n` gives a window ending at every frame: `n` times
+    /// the examples, each a window the recogniser would see at another phase.
     pub train_interleave: u32,
     /// Polyak averaging (Adam only): the network validated and kept is an exponential moving
     /// average of the weights with this decay per mini-batch step (0 = off, the raw weights).
@@ -795,8 +795,9 @@ impl Samples {
 }
 
 /// Runs the core's gate copies and windows over each sequence exactly as the recogniser does
-/// (copy `k` of `gate.interleave` starts `gate.copy_start(k)` frames into every run of poses) and collects every window a pose was
-/// emitted into, once full, labelled with the frame's targets.
+/// (copy `k` of `gate.interleave` starts `gate.copy_start(k)` frames into every run of poses)
+/// and collects every window a pose was emitted into, once full, labelled with the frame's
+/// targets.
 pub fn windows<const F: usize, const I: usize>(
     seqs: &[Sequence],
     norm: &PoseNorm<F>,
