@@ -1658,6 +1658,68 @@ mod tests {
         assert_eq!(s.len(), 8);
     }
 
+    /// A network that records every window it scores.
+    struct Recorder(std::cell::RefCell<Vec<Vec<f32>>>);
+    impl gesticam_core::mlp::Network<I_FULL> for Recorder {
+        fn score(&self, x: &[f32; I_FULL]) -> f32 {
+            self.0.borrow_mut().push(x.to_vec());
+            0.0
+        }
+    }
+
+    #[test]
+    fn training_windows_are_the_windows_the_recogniser_scores() {
+        // the host's training windows mirror the core's recogniser: over a sequence with 20
+        // leading gap frames, a 12-frame gap and a 1-frame gap, both must produce the same
+        // windows in the same order, for staggered and one-copy gates
+        use gesticam_core::gestures::{DeciderConfig, Recognizer};
+        let mut seq = toy_seq();
+        seq.frames.splice(0..0, std::iter::repeat_n(None, 20));
+        seq.frames.extend(toy_seq().frames);
+        for t in 70..82 {
+            seq.frames[t] = None;
+        }
+        seq.frames[100] = None;
+        let norm = fit_norm::<FULL>(std::slice::from_ref(&seq));
+        for gate in [staggered(9, 3), dense(6), fixed_rate(9)] {
+            let cfg = TrainConfig {
+                gate,
+                train_interleave: 0,
+                ..TrainConfig::better()
+            };
+            let s = windows::<FULL, I_FULL>(
+                std::slice::from_ref(&seq),
+                &norm,
+                training_gate(&cfg),
+                &cfg,
+            )
+            .unwrap();
+            let nets = [Recorder(std::cell::RefCell::new(Vec::new()))];
+            let roles = [Role::Preparation];
+            let decider = DeciderConfig {
+                threshold: [1.0; GESTURES],
+                refractory_frames: 0,
+                use_phase: false,
+                rule: default_rules(),
+                delay_frames: 0,
+                gesture_refractory_frames: [0; GESTURES],
+                smoothing: 0.0,
+                peak_frames: 0,
+            };
+            let mut r = Recognizer::<FULL, WINDOW, I_FULL, GESTURES, 1, Recorder>::new(
+                norm, gate, &nets, &roles, decider,
+            )
+            .unwrap();
+            for f in &seq.frames {
+                r.push(f.as_ref());
+            }
+            let scored = nets[0].0.borrow();
+            let host: Vec<Vec<f32>> = (0..s.len()).map(|i| s.row(i).to_vec()).collect();
+            assert!(!host.is_empty());
+            assert_eq!(host, *scored, "gate {gate:?}");
+        }
+    }
+
     #[test]
     fn pick_caps_hard_negatives_and_fills_with_rest() {
         // 10 positives (gesture 0), 100 hard negatives (gesture 1), 1000 rest samples
