@@ -43,6 +43,27 @@ fn one() -> u32 {
     1
 }
 
+/// Where a stream is within its current run of poses (the frames since the stream's first
+/// pose or since the last gap), which staggered gate copies start from
+/// ([`GateConfig::copy_start`]). The recogniser and the host's training windows share it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RunClock {
+    start: Option<u32>,
+}
+
+impl RunClock {
+    /// Frame `frame` of the stream: `pose` is true for a usable (present, finite) pose, which
+    /// continues the run or starts one; a gap ends the run. Returns the frames since the run's
+    /// first pose (0 on a gap and on a run's first pose).
+    pub fn step(&mut self, frame: u32, pose: bool) -> u32 {
+        if !pose {
+            self.start = None;
+            return 0;
+        }
+        frame.saturating_sub(*self.start.get_or_insert(frame))
+    }
+}
+
 impl GateConfig {
     /// Frames into a run of poses at which staggered copy `k` starts: `k · max(1,
     /// min_interval_frames / interleave)` (integer division), so the copies of a fixed-rate
@@ -203,6 +224,14 @@ impl<const F: usize> Gate<F> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn run_clock_counts_from_each_runs_first_pose() {
+        let mut c = RunClock::default();
+        let poses = [false, false, true, true, true, false, true, true];
+        let got: [u32; 8] = core::array::from_fn(|t| c.step(t as u32, poses[t]));
+        assert_eq!(got, [0, 0, 0, 1, 2, 0, 0, 1]);
+    }
 
     fn cfg() -> GateConfig {
         GateConfig {

@@ -29,7 +29,7 @@
 //!   and right-hand networks (both hands must agree, e.g. attention = both hands waving hello);
 //!   [`HandRule::Either`] takes the maximum. Whole-body networks ([`Hand::Body`]) score directly.
 
-use crate::gate::{Decision, Gate, GateConfig, GateError, MAX_INTERLEAVE};
+use crate::gate::{Decision, Gate, GateConfig, GateError, MAX_INTERLEAVE, RunClock};
 use crate::mlp::Network;
 use core::fmt;
 
@@ -434,9 +434,8 @@ pub struct Recognizer<
     copies: usize,
     starts: [usize; MAX_INTERLEAVE],
     frame: u32,
-    /// Frame of the first pose of the current run (poses since the stream's start or the last
-    /// gap); copy `k` waits `starts[k]` frames after it.
-    run_start: Option<u32>,
+    /// The current run of poses; copy `k` waits `starts[k]` frames into it.
+    run: RunClock,
     nets: &'a [Net],
     roles: &'a [Role],
     outputs: [f32; N],
@@ -493,7 +492,7 @@ where
             copies: (gate.interleave as usize).clamp(1, MAX_INTERLEAVE),
             starts: core::array::from_fn(|k| gate.copy_start(k)),
             frame: 0,
-            run_start: None,
+            run: RunClock::default(),
             nets,
             roles,
             outputs: [0.0; N],
@@ -554,7 +553,7 @@ where
         let mut decision = Decision::Gap;
         match pose {
             None => {
-                self.run_start = None;
+                self.run.step(frame, false);
                 for g in self.gates.iter_mut().take(copies) {
                     g.gap();
                 }
@@ -562,13 +561,7 @@ where
             Some(p) => {
                 let z = self.norm.apply(p);
                 // a pose holding NaN/∞ is a gap: it ends the run
-                let run_start = if z.iter().all(|v| v.is_finite()) {
-                    *self.run_start.get_or_insert(frame)
-                } else {
-                    self.run_start = None;
-                    frame
-                };
-                let into_run = frame.saturating_sub(run_start) as usize;
+                let into_run = self.run.step(frame, z.iter().all(|v| v.is_finite())) as usize;
                 let mut first = true;
                 for ((g, w), &start) in self
                     .gates
@@ -816,34 +809,41 @@ mod tests {
         }
     }
 
+    /// A fixed-rate gate every 9 frames in `copies` staggered copies.
+    fn nine_frame_gate(copies: u32) -> GateConfig {
+        GateConfig {
+            lower: 0.0,
+            upper: f32::MAX,
+            idle_frames: 9,
+            min_interval_frames: 9,
+            interleave: copies,
+        }
+    }
+
+    /// Pushes 27 poses into `r` and returns the frames on which its counting network ran.
+    fn scored_frames(r: &mut Recognizer<4, 1, 4, 2, 8, Counter>, net: &Counter) -> [bool; 27] {
+        core::array::from_fn(|t| {
+            let before = net.0.get();
+            r.push(Some(&[t as f32, 0.0, 0.0, 0.0]));
+            net.0.get() > before
+        })
+    }
+
     #[test]
     fn staggered_copies_spread_over_the_gate_interval() {
         // frames at which the networks run, for a fixed-rate gate every 9 frames in `c` copies
         let scored = |c: u32| {
             let nets = [Counter(core::cell::Cell::new(0))];
             let roles = [Role::Preparation];
-            let gate = GateConfig {
-                lower: 0.0,
-                upper: f32::MAX,
-                idle_frames: 9,
-                min_interval_frames: 9,
-                interleave: c,
-            };
             let mut r = Recognizer::<4, 1, 4, 2, 8, Counter>::new(
                 PoseNorm::IDENTITY,
-                gate,
+                nine_frame_gate(c),
                 &nets,
                 &roles,
                 decider(false),
             )
             .unwrap();
-            let mut at = [false; 27];
-            for (t, hit) in at.iter_mut().enumerate() {
-                let before = nets[0].0.get();
-                r.push(Some(&[t as f32, 0.0, 0.0, 0.0]));
-                *hit = nets[0].0.get() > before;
-            }
-            at
+            scored_frames(&mut r, &nets[0])
         };
         let every = |n: usize| core::array::from_fn::<bool, 27, _>(|t| t % n == 0);
         assert_eq!(scored(1), every(9));
@@ -869,37 +869,22 @@ mod tests {
         // every 3rd pose from the run's first, not on every 9th (copies in step)
         let nets = [Counter(core::cell::Cell::new(0))];
         let roles = [Role::Preparation];
-        let gate = GateConfig {
-            lower: 0.0,
-            upper: f32::MAX,
-            idle_frames: 9,
-            min_interval_frames: 9,
-            interleave: 3,
-        };
         let mut r = Recognizer::<4, 1, 4, 2, 8, Counter>::new(
             PoseNorm::IDENTITY,
-            gate,
+            nine_frame_gate(3),
             &nets,
             &roles,
             decider(false),
         )
         .unwrap();
-        let mut runs = [[false; 27]; 2];
         for _ in 0..20 {
             r.push(None);
         }
-        for (i, run) in runs.iter_mut().enumerate() {
-            if i == 1 {
-                for _ in 0..12 {
-                    r.push(Some(&[f32::NAN; 4]));
-                }
-            }
-            for (t, hit) in run.iter_mut().enumerate() {
-                let before = nets[0].0.get();
-                r.push(Some(&[t as f32, 0.0, 0.0, 0.0]));
-                *hit = nets[0].0.get() > before;
-            }
+        let first = scored_frames(&mut r, &nets[0]);
+        for _ in 0..12 {
+            r.push(Some(&[f32::NAN; 4]));
         }
+        let runs = [first, scored_frames(&mut r, &nets[0])];
         let every3 = core::array::from_fn::<bool, 27, _>(|t| t % 3 == 0);
         assert_eq!(runs, [every3, every3]);
     }

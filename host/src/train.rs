@@ -10,7 +10,7 @@
 
 use crate::features::{FULL, GESTURES, Sequence, THESIS};
 use anyhow::{Result, bail};
-use gesticam_core::gate::{Decision, Gate, GateConfig};
+use gesticam_core::gate::{Decision, Gate, GateConfig, RunClock};
 use gesticam_core::gestures::{HandRule, PoseNorm, Role, Window};
 use gesticam_core::mlp::{Mlp, sigmoid};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -822,26 +822,20 @@ pub fn windows<const F: usize, const I: usize>(
             gates.push(Gate::<F>::new(one).map_err(|e| anyhow::anyhow!("gate: {e}"))?);
         }
         let mut ws = vec![Window::<F, WINDOW>::default(); copies];
-        // first frame of the current run of poses: copy k starts copy_start(k) frames into
-        // every run, as in the core's recogniser
-        let mut run_start: Option<usize> = None;
+        // copy k starts copy_start(k) frames into every run of poses, as in the recogniser
+        let mut run = RunClock::default();
         for (t, f) in seq.frames.iter().enumerate() {
             let Some(f) = f else {
-                run_start = None;
+                run.step(t as u32, false);
                 gates.iter_mut().for_each(|g| {
                     g.gap();
                 });
                 continue;
             };
             let z = norm.apply(&project::<F>(f));
-            let start = if z.iter().all(|v| v.is_finite()) {
-                *run_start.get_or_insert(t)
-            } else {
-                run_start = None;
-                t
-            };
+            let into_run = run.step(t as u32, z.iter().all(|v| v.is_finite())) as usize;
             for (k, (g, w)) in gates.iter_mut().zip(ws.iter_mut()).enumerate() {
-                if t - start < gate.copy_start(k) {
+                if into_run < gate.copy_start(k) {
                     g.gap();
                     continue;
                 }
