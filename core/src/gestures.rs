@@ -115,6 +115,99 @@ impl<const F: usize, const K: usize> Window<F, K> {
     }
 }
 
+/// The staggered gate copies and their windows: what turns a stream of standardised poses into
+/// network inputs. The [`Recognizer`] runs one with `C = MAX_INTERLEAVE`; the host cuts its
+/// training windows with the same code (with a capacity `C` of its own, since training may cut
+/// windows at more phases than the recogniser runs).
+///
+/// Copy `k` of `gate.interleave` starts [`GateConfig::copy_start`]`(k)` frames into every run
+/// of poses (from the stream's first pose and again after every gap; until then it counts the
+/// frames as gap), so the copies stay staggered after leading or long gaps.
+#[derive(Clone, Debug)]
+pub struct GatedWindows<const F: usize, const K: usize, const C: usize> {
+    gates: [Gate<F>; C],
+    windows: [Window<F, K>; C],
+    copies: usize,
+    starts: [usize; C],
+    /// The current run of poses; copy `k` waits `starts[k]` frames into it.
+    run: RunClock,
+}
+
+impl<const F: usize, const K: usize, const C: usize> GatedWindows<F, K, C> {
+    /// `gate.interleave` copies of the gate; the gate's thresholds and interval are checked as
+    /// [`Gate::new`] checks them, then `interleave` must be 1 to `C`.
+    pub fn new(gate: GateConfig) -> Result<Self, GateError> {
+        let one = Gate::new(GateConfig {
+            interleave: 1,
+            ..gate
+        })?;
+        if gate.interleave == 0 || gate.interleave as usize > C {
+            return Err(GateError::Interleave);
+        }
+        Ok(GatedWindows {
+            gates: core::array::from_fn(|_| one.clone()),
+            windows: core::array::from_fn(|_| Window::default()),
+            copies: gate.interleave as usize,
+            starts: core::array::from_fn(|k| gate.copy_start(k)),
+            run: RunClock::default(),
+        })
+    }
+
+    /// Frame `frame` of the stream: a standardised pose, or `None` when there is none. Each
+    /// running copy offers the pose to its gate; a copy whose gate emits it appends it to its
+    /// window, and when that window is full `emitted` gets its network input (`I = F·K`,
+    /// checked at compile time). Returns the frame's gate decision: the first running copy's,
+    /// or [`Decision::Emit`] when any copy emitted; [`Decision::Gap`] without a pose. A pose
+    /// holding NaN/∞ ends the run like a gap ([`Decision::NonFinite`]).
+    pub fn push<const I: usize>(
+        &mut self,
+        frame: u32,
+        pose: Option<&[f32; F]>,
+        mut emitted: impl FnMut(&[f32; I]),
+    ) -> Decision {
+        let copies = self.copies;
+        let Some(z) = pose else {
+            self.run.step(frame, false);
+            for g in self.gates.iter_mut().take(copies) {
+                g.gap();
+            }
+            return Decision::Gap;
+        };
+        let into_run = self.run.step(frame, z.iter().all(|v| v.is_finite())) as usize;
+        let mut decision = Decision::Gap;
+        let mut first = true;
+        for ((g, w), &start) in self
+            .gates
+            .iter_mut()
+            .zip(self.windows.iter_mut())
+            .zip(&self.starts)
+            .take(copies)
+        {
+            if into_run < start {
+                g.gap();
+                continue;
+            }
+            let d = g.push(z);
+            if first || d == Decision::Emit {
+                decision = d;
+                first = false;
+            }
+            if d == Decision::Emit {
+                w.push(z);
+                if w.is_full() {
+                    emitted(&w.input());
+                }
+            }
+        }
+        decision
+    }
+
+    /// True when any copy's window holds `K` poses.
+    pub fn ready(&self) -> bool {
+        self.windows.iter().take(self.copies).any(|w| w.is_full())
+    }
+}
+
 /// Which hand a gesture network watches.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -429,13 +522,8 @@ pub struct Recognizer<
     Net,
 > {
     norm: PoseNorm<F>,
-    gates: [Gate<F>; MAX_INTERLEAVE],
-    windows: [Window<F, K>; MAX_INTERLEAVE],
-    copies: usize,
-    starts: [usize; MAX_INTERLEAVE],
+    windows: GatedWindows<F, K, MAX_INTERLEAVE>,
     frame: u32,
-    /// The current run of poses; copy `k` waits `starts[k]` frames into it.
-    run: RunClock,
     nets: &'a [Net],
     roles: &'a [Role],
     outputs: [f32; N],
@@ -484,15 +572,10 @@ where
                 return Err(RecognizerError::Gesture { gesture: *gesture });
             }
         }
-        let g = Gate::new(gate).map_err(RecognizerError::Gate)?;
         Ok(Recognizer {
             norm,
-            gates: core::array::from_fn(|_| g.clone()),
-            windows: core::array::from_fn(|_| Window::default()),
-            copies: (gate.interleave as usize).clamp(1, MAX_INTERLEAVE),
-            starts: core::array::from_fn(|k| gate.copy_start(k)),
+            windows: GatedWindows::new(gate).map_err(RecognizerError::Gate)?,
             frame: 0,
-            run: RunClock::default(),
             nets,
             roles,
             outputs: [0.0; N],
@@ -549,57 +632,19 @@ where
     pub fn push(&mut self, pose: Option<&[f32; F]>) -> FrameOutput<G> {
         let frame = self.frame;
         self.frame = self.frame.saturating_add(1);
-        let copies = self.copies;
-        let mut decision = Decision::Gap;
-        match pose {
-            None => {
-                self.run.step(frame, false);
-                for g in self.gates.iter_mut().take(copies) {
-                    g.gap();
-                }
+        let z = pose.map(|p| self.norm.apply(p));
+        let (nets, outputs) = (self.nets, &mut self.outputs);
+        let decision = self.windows.push(frame, z.as_ref(), |x: &[f32; I]| {
+            for (o, n) in outputs.iter_mut().zip(nets) {
+                *o = n.score(x);
             }
-            Some(p) => {
-                let z = self.norm.apply(p);
-                // a pose holding NaN/∞ is a gap: it ends the run
-                let into_run = self.run.step(frame, z.iter().all(|v| v.is_finite())) as usize;
-                let mut first = true;
-                for ((g, w), &start) in self
-                    .gates
-                    .iter_mut()
-                    .zip(self.windows.iter_mut())
-                    .zip(&self.starts)
-                    .take(copies)
-                {
-                    // copy k starts k · max(1, min interval / copies) frames into every run of
-                    // poses, so the copies stay staggered after leading or long gaps (which
-                    // would otherwise let every copy emit on the same first pose)
-                    if into_run < start {
-                        g.gap();
-                        continue;
-                    }
-                    let d = g.push(&z);
-                    if first || d == Decision::Emit {
-                        decision = d;
-                        first = false;
-                    }
-                    if d == Decision::Emit {
-                        w.push(&z);
-                        if w.is_full() {
-                            let x: [f32; I] = w.input();
-                            for (o, n) in self.outputs.iter_mut().zip(self.nets) {
-                                *o = n.score(&x);
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        });
         self.last = decision;
         let gap = matches!(decision, Decision::Gap | Decision::NonFinite);
         if gap {
             self.outputs = [0.0; N];
         }
-        let ready = self.windows.iter().take(copies).any(|w| w.is_full());
+        let ready = self.windows.ready();
         if gap || !ready {
             let event = self.decider.step(None);
             return FrameOutput {
@@ -859,6 +904,52 @@ mod tests {
         assert_eq!(
             [g.copy_start(0), g.copy_start(1), g.copy_start(2)],
             [0, 1, 2]
+        );
+    }
+
+    #[test]
+    fn gated_windows_run_more_copies_than_the_recogniser_when_their_capacity_allows() {
+        // 9 copies of the 9-frame gate (training windows at every phase): a window of 2 poses
+        // 9 frames apart ends at every frame from frame 9 on, each the pose 9 frames back and
+        // the current one; the recogniser's capacity (MAX_INTERLEAVE = 8) refuses 9
+        let mut gw = GatedWindows::<1, 2, 16>::new(nine_frame_gate(9)).unwrap();
+        let mut got = [[f32::NAN; 2]; 27];
+        for (t, slot) in got.iter_mut().enumerate() {
+            let d = gw.push(t as u32, Some(&[t as f32]), |x: &[f32; 2]| *slot = *x);
+            assert_eq!(
+                d,
+                Decision::Emit,
+                "frame {t}: every frame starts or continues a copy"
+            );
+            assert_eq!(gw.ready(), t >= 9, "frame {t}");
+        }
+        for (t, x) in got.iter().enumerate() {
+            if t < 9 {
+                assert!(x[0].is_nan(), "frame {t}: no window full yet");
+            } else {
+                assert_eq!(*x, [(t - 9) as f32, t as f32]);
+            }
+        }
+        // a gap: no window and Gap
+        assert_eq!(
+            gw.push(27, None, |_: &[f32; 2]| panic!("no window on a gap")),
+            Decision::Gap
+        );
+        for cap_err in [
+            GatedWindows::<1, 2, MAX_INTERLEAVE>::new(nine_frame_gate(9)).err(),
+            GatedWindows::<1, 2, 16>::new(nine_frame_gate(17)).err(),
+            GatedWindows::<1, 2, 16>::new(nine_frame_gate(0)).err(),
+        ] {
+            assert_eq!(cap_err, Some(GateError::Interleave));
+        }
+        let bad = GateConfig {
+            min_interval_frames: 0,
+            ..nine_frame_gate(0)
+        };
+        // the gate's own checks come first, as in Gate::new
+        assert_eq!(
+            GatedWindows::<1, 2, 16>::new(bad).err(),
+            Some(GateError::Interval)
         );
     }
 

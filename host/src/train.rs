@@ -10,8 +10,8 @@
 
 use crate::features::{FULL, GESTURES, Sequence, THESIS};
 use anyhow::{Result, bail};
-use gesticam_core::gate::{Decision, Gate, GateConfig, RunClock};
-use gesticam_core::gestures::{HandRule, PoseNorm, Role, Window};
+use gesticam_core::gate::GateConfig;
+use gesticam_core::gestures::{GatedWindows, HandRule, PoseNorm, Role};
 use gesticam_core::mlp::{Mlp, sigmoid};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand_core::{Rng, SeedableRng};
@@ -447,6 +447,12 @@ impl TrainConfig {
         if c.peak_grid.is_empty() {
             bail!("peak_grid must not be empty ([0] = no peak picking)");
         }
+        if c.train_interleave as usize > MAX_TRAIN_COPIES {
+            bail!(
+                "train_interleave {}: at most {MAX_TRAIN_COPIES} gate copies (0 = the gate's interleave)",
+                c.train_interleave
+            );
+        }
         if !(c.hard_negative_weight.is_finite() && c.hard_negative_weight > 0.0) {
             bail!(
                 "hard_negative_weight {}: expected a finite weight above 0 (1 = off)",
@@ -794,10 +800,13 @@ impl Samples {
     }
 }
 
-/// Runs the core's gate copies and windows over each sequence exactly as the recogniser does
-/// (copy `k` of `gate.interleave` starts `gate.copy_start(k)` frames into every run of poses)
-/// and collects every window a pose was emitted into, once full, labelled with the frame's
-/// targets.
+/// Most staggered gate copies the training windows may be cut with (`train_interleave`; the
+/// recogniser itself runs at most `gesticam_core::gate::MAX_INTERLEAVE`).
+pub const MAX_TRAIN_COPIES: usize = 16;
+
+/// Runs the core's gate copies and windows (`gesticam_core::gestures::GatedWindows`, the code
+/// the recogniser runs) over each sequence and collects every window a pose was emitted into,
+/// once full, labelled with the frame's targets.
 pub fn windows<const F: usize, const I: usize>(
     seqs: &[Sequence],
     norm: &PoseNorm<F>,
@@ -808,49 +817,25 @@ pub fn windows<const F: usize, const I: usize>(
         dim: I,
         ..Samples::default()
     };
-    let copies = (gate.interleave as usize).max(1);
-    // each copy is a gate of its own (the core's gate checks `interleave` only against the
-    // run-time limit; training may cut windows at more phases than the recogniser runs)
-    let one = GateConfig {
-        interleave: 1,
-        ..gate
-    };
+    if gate.interleave as usize > MAX_TRAIN_COPIES {
+        bail!(
+            "{} gate copies for the training windows: at most {MAX_TRAIN_COPIES}",
+            gate.interleave
+        );
+    }
     for seq in seqs {
         let labels = label(seq, cfg);
-        let mut gates = Vec::new();
-        for _ in 0..copies {
-            gates.push(Gate::<F>::new(one).map_err(|e| anyhow::anyhow!("gate: {e}"))?);
-        }
-        let mut ws = vec![Window::<F, WINDOW>::default(); copies];
-        // copy k starts copy_start(k) frames into every run of poses, as in the recogniser
-        let mut run = RunClock::default();
+        let mut gw = GatedWindows::<F, WINDOW, MAX_TRAIN_COPIES>::new(gate)
+            .map_err(|e| anyhow::anyhow!("gate: {e}"))?;
         for (t, f) in seq.frames.iter().enumerate() {
-            let Some(f) = f else {
-                run.step(t as u32, false);
-                gates.iter_mut().for_each(|g| {
-                    g.gap();
-                });
-                continue;
-            };
-            let z = norm.apply(&project::<F>(f));
-            let into_run = run.step(t as u32, z.iter().all(|v| v.is_finite())) as usize;
-            for (k, (g, w)) in gates.iter_mut().zip(ws.iter_mut()).enumerate() {
-                if into_run < gate.copy_start(k) {
-                    g.gap();
-                    continue;
-                }
-                if g.push(&z) == Decision::Emit {
-                    w.push(&z);
-                    if w.is_full() {
-                        let x: [f32; I] = w.input();
-                        s.x.extend_from_slice(&x);
-                        s.stroke.push(labels.stroke[t]);
-                        s.preparation.push(labels.preparation[t]);
-                        s.retraction.push(labels.retraction[t]);
-                        s.soft.push(labels.soft[t]);
-                    }
-                }
-            }
+            let z = f.as_ref().map(|f| norm.apply(&project::<F>(f)));
+            gw.push(t as u32, z.as_ref(), |x: &[f32; I]| {
+                s.x.extend_from_slice(x);
+                s.stroke.push(labels.stroke[t]);
+                s.preparation.push(labels.preparation[t]);
+                s.retraction.push(labels.retraction[t]);
+                s.soft.push(labels.soft[t]);
+            });
         }
     }
     Ok(s)
@@ -1663,9 +1648,10 @@ mod tests {
 
     #[test]
     fn training_windows_are_the_windows_the_recogniser_scores() {
-        // the host's training windows mirror the core's recogniser: over a sequence with 20
-        // leading gap frames, a 12-frame gap and a 1-frame gap, both must produce the same
-        // windows in the same order, for staggered and one-copy gates
+        // the training windows are the recogniser's (both run the core's GatedWindows, the
+        // host with its own standardisation and projection): over a sequence with 20 leading
+        // gap frames, a 12-frame gap and a 1-frame gap, both produce the same windows in the
+        // same order, for staggered and one-copy gates
         use gesticam_core::gestures::{DeciderConfig, Recognizer};
         let mut seq = toy_seq();
         seq.frames.splice(0..0, std::iter::repeat_n(None, 20));
@@ -2178,6 +2164,10 @@ mod tests {
         assert!(matches!(t.optimizer, Optimizer::Thesis { .. }));
         assert!(TrainConfig::from_toml("negatives = \"x\"").is_err());
         assert!(TrainConfig::named("nope").is_err());
+        // more training copies than GatedWindows holds: refused, naming the field
+        let e = TrainConfig::from_toml("train_interleave = 17").unwrap_err().to_string();
+        assert!(e.contains("train_interleave 17") && e.contains("16"), "{e}");
+        assert!(TrainConfig::from_toml("train_interleave = 16").is_ok());
         assert!(!TrainConfig::named("no-phase").unwrap().phase_networks);
         assert!(TrainConfig::named("thesis").unwrap().oversample_positives);
         // better is round2 with 9-frame windows and three averaged sets, three validation
