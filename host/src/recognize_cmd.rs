@@ -26,7 +26,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// A built-in configuration instead: better, thesis, thesis-unbalanced, previous, with-gate,
-    /// no-features, no-phase, round2, round3, round4, round7, stride, stride-ensemble3,
+    /// no-features, no-phase, round2, round3, round4, round7, warp, stride, stride-ensemble3,
     /// no-ensemble, no-refit, no-smoothing.
     #[arg(long, conflicts_with = "config")]
     pub preset: Option<String>,

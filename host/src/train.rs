@@ -236,6 +236,20 @@ impl TrainConfig {
         }
     }
 
+    /// [`TrainConfig::round4`] with time-warp augmentation at 0.75× and 1.5× (every fitting
+    /// sequence added again at both speeds, tags moved with it). Round 9's paired test on the
+    /// inner folds (p01–p08, six training subjects) passed it, but on the outer folds (eight
+    /// training subjects) it lost 0.009 arms-only on average and all three seeds lost on the
+    /// one pair of subjects no selection had seen (p09–p10), so it was not made `better`
+    /// (BENCHMARKS.md round 9).
+    pub fn warp() -> Self {
+        TrainConfig {
+            name: "warp".into(),
+            time_warp: vec![0.75, 1.5],
+            ..TrainConfig::round4()
+        }
+    }
+
     /// `better` of the fourth round: [`TrainConfig::round3`] with early stopping and the
     /// decision settings chosen on **three** held-out subjects instead of two (then refit on
     /// all), on the 42 features of `features` (round 4 added the hands' distances from the
@@ -349,7 +363,8 @@ impl TrainConfig {
 
     /// A named built-in configuration: `better`, `round2`, `round3`, `round4` and `round7` (the
     /// second to fourth and the seventh rounds' `better`; `better` is `round4`, `round7` is it
-    /// scored every 3rd frame),
+    /// scored every 3rd frame), `warp` (`round4` with time-warped copies, see
+    /// [`TrainConfig::warp`]),
     /// `thesis`, `previous` (see [`TrainConfig::previous`]), `stride` (`round2` scored every
     /// 6th frame only, trained on those windows), or an ablation of `better`: `no-features`
     /// (thesis features), `with-gate` (the motion gate instead of fixed-rate windows),
@@ -386,6 +401,7 @@ impl TrainConfig {
             "round3" => TrainConfig::round3(),
             "round4" => TrainConfig::round4(),
             "round7" => TrainConfig::round7(),
+            "warp" => TrainConfig::warp(),
             "stride" => TrainConfig {
                 name: name.into(),
                 gate: fixed_rate(6),
@@ -415,7 +431,7 @@ impl TrainConfig {
             },
             "previous" => TrainConfig::previous(),
             other => bail!(
-                "unknown configuration {other:?} (better, round2, round3, round4, round7, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing)"
+                "unknown configuration {other:?} (better, round2, round3, round4, round7, warp, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing)"
             ),
         })
     }
@@ -2165,7 +2181,9 @@ mod tests {
         assert!(TrainConfig::from_toml("negatives = \"x\"").is_err());
         assert!(TrainConfig::named("nope").is_err());
         // more training copies than GatedWindows holds: refused, naming the field
-        let e = TrainConfig::from_toml("train_interleave = 17").unwrap_err().to_string();
+        let e = TrainConfig::from_toml("train_interleave = 17")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("train_interleave 17") && e.contains("16"), "{e}");
         assert!(TrainConfig::from_toml("train_interleave = 16").is_ok());
         assert!(!TrainConfig::named("no-phase").unwrap().phase_networks);
@@ -2192,6 +2210,15 @@ mod tests {
                 ..b.clone()
             },
             r4
+        );
+        let warp = TrainConfig::named("warp").unwrap();
+        assert_eq!(
+            TrainConfig {
+                name: "warp".into(),
+                time_warp: vec![0.75, 1.5],
+                ..r4.clone()
+            },
+            warp
         );
         let r7 = TrainConfig::named("round7").unwrap();
         assert_eq!(
