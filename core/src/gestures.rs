@@ -10,7 +10,8 @@
 //!
 //! Guarantees:
 //! - Causal: the output at frame `t` depends only on poses `≤ t`.
-//! - With `interleave = c`, `c` staggered gate copies (copy `k` starts
+//! - With `interleave = c`, `c` staggered gate copies ([`GatedWindows`], which the host's
+//!   training windows run too; copy `k` starts
 //!   `GateConfig::copy_start(k)` frames into every run of poses — from the stream's first pose
 //!   and again after every gap; until then it counts the frames as gap) feed `c` windows; the
 //!   networks score whichever window a pose was just emitted into, so with fixed-rate gating every `n` frames a window of `K` poses `n`
