@@ -45,22 +45,26 @@ fn one() -> u32 {
 
 /// Where a stream is within its current run of poses (the frames since the stream's first
 /// pose or since the last gap), which staggered gate copies start from
-/// ([`GateConfig::copy_start`]). The recogniser and the host's training windows share it.
+/// ([`GateConfig::copy_start`]). The recogniser and the host's training windows share it
+/// (through `gestures::GatedWindows`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RunClock {
-    start: Option<u32>,
+    /// Frames since the current run's first pose (`None` between runs).
+    into: Option<u32>,
 }
 
 impl RunClock {
-    /// Frame `frame` of the stream: `pose` is true for a usable (present, finite) pose, which
+    /// The stream's next frame: `pose` is true for a usable (present, finite) pose, which
     /// continues the run or starts one; a gap ends the run. Returns the frames since the run's
     /// first pose (0 on a gap and on a run's first pose).
-    pub fn step(&mut self, frame: u32, pose: bool) -> u32 {
+    pub fn step(&mut self, pose: bool) -> u32 {
         if !pose {
-            self.start = None;
+            self.into = None;
             return 0;
         }
-        frame.saturating_sub(*self.start.get_or_insert(frame))
+        let n = self.into.map_or(0, |n| n.saturating_add(1));
+        self.into = Some(n);
+        n
     }
 }
 
@@ -229,7 +233,7 @@ mod tests {
     fn run_clock_counts_from_each_runs_first_pose() {
         let mut c = RunClock::default();
         let poses = [false, false, true, true, true, false, true, true];
-        let got: [u32; 8] = core::array::from_fn(|t| c.step(t as u32, poses[t]));
+        let got: [u32; 8] = poses.map(|p| c.step(p));
         assert_eq!(got, [0, 0, 0, 1, 2, 0, 0, 1]);
     }
 

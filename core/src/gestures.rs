@@ -154,7 +154,7 @@ impl<const F: usize, const K: usize, const C: usize> GatedWindows<F, K, C> {
         })
     }
 
-    /// Frame `frame` of the stream: a standardised pose, or `None` when there is none. Each
+    /// The stream's next frame: a standardised pose, or `None` when there is none. Each
     /// running copy offers the pose to its gate; a copy whose gate emits it appends it to its
     /// window, and when that window is full `emitted` gets its network input (`I = F·K`,
     /// checked at compile time). Returns the frame's gate decision: the first running copy's,
@@ -162,19 +162,18 @@ impl<const F: usize, const K: usize, const C: usize> GatedWindows<F, K, C> {
     /// holding NaN/∞ ends the run like a gap ([`Decision::NonFinite`]).
     pub fn push<const I: usize>(
         &mut self,
-        frame: u32,
         pose: Option<&[f32; F]>,
         mut emitted: impl FnMut(&[f32; I]),
     ) -> Decision {
         let copies = self.copies;
         let Some(z) = pose else {
-            self.run.step(frame, false);
+            self.run.step(false);
             for g in self.gates.iter_mut().take(copies) {
                 g.gap();
             }
             return Decision::Gap;
         };
-        let into_run = self.run.step(frame, z.iter().all(|v| v.is_finite())) as usize;
+        let into_run = self.run.step(z.iter().all(|v| v.is_finite())) as usize;
         let mut decision = Decision::Gap;
         let mut first = true;
         for ((g, w), &start) in self
@@ -524,7 +523,6 @@ pub struct Recognizer<
 > {
     norm: PoseNorm<F>,
     windows: GatedWindows<F, K, MAX_INTERLEAVE>,
-    frame: u32,
     nets: &'a [Net],
     roles: &'a [Role],
     outputs: [f32; N],
@@ -576,7 +574,6 @@ where
         Ok(Recognizer {
             norm,
             windows: GatedWindows::new(gate).map_err(RecognizerError::Gate)?,
-            frame: 0,
             nets,
             roles,
             outputs: [0.0; N],
@@ -631,11 +628,9 @@ where
 
     /// One frame: a raw pose (`None` when no skeleton was seen).
     pub fn push(&mut self, pose: Option<&[f32; F]>) -> FrameOutput<G> {
-        let frame = self.frame;
-        self.frame = self.frame.saturating_add(1);
         let z = pose.map(|p| self.norm.apply(p));
         let (nets, outputs) = (self.nets, &mut self.outputs);
-        let decision = self.windows.push(frame, z.as_ref(), |x: &[f32; I]| {
+        let decision = self.windows.push(z.as_ref(), |x: &[f32; I]| {
             for (o, n) in outputs.iter_mut().zip(nets) {
                 *o = n.score(x);
             }
@@ -916,7 +911,7 @@ mod tests {
         let mut gw = GatedWindows::<1, 2, 16>::new(nine_frame_gate(9)).unwrap();
         let mut got = [[f32::NAN; 2]; 27];
         for (t, slot) in got.iter_mut().enumerate() {
-            let d = gw.push(t as u32, Some(&[t as f32]), |x: &[f32; 2]| *slot = *x);
+            let d = gw.push(Some(&[t as f32]), |x: &[f32; 2]| *slot = *x);
             assert_eq!(
                 d,
                 Decision::Emit,
@@ -933,7 +928,7 @@ mod tests {
         }
         // a gap: no window and Gap
         assert_eq!(
-            gw.push(27, None, |_: &[f32; 2]| panic!("no window on a gap")),
+            gw.push(None, |_: &[f32; 2]| panic!("no window on a gap")),
             Decision::Gap
         );
         for cap_err in [

@@ -845,7 +845,7 @@ pub fn windows<const F: usize, const I: usize>(
             .map_err(|e| anyhow::anyhow!("gate: {e}"))?;
         for (t, f) in seq.frames.iter().enumerate() {
             let z = f.as_ref().map(|f| norm.apply(&project::<F>(f)));
-            gw.push(t as u32, z.as_ref(), |x: &[f32; I]| {
+            gw.push(z.as_ref(), |x: &[f32; I]| {
                 s.x.extend_from_slice(x);
                 s.stroke.push(labels.stroke[t]);
                 s.preparation.push(labels.preparation[t]);
