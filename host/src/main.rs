@@ -42,6 +42,9 @@ enum Command {
     Train(gesticam_host::recognize_cmd::TrainArgs),
     /// Evaluates a model frame by frame with the event-matching protocol.
     Eval(gesticam_host::recognize_cmd::EvalArgs),
+    /// Chooses a trained model's decision settings (thresholds, refractory periods, delay,
+    /// smoothing) again on other labelled recordings, e.g. a new user's; networks unchanged.
+    Tune(gesticam_host::recognize_cmd::TuneArgs),
     /// Leave-subjects-out cross-validation of configurations and ablations.
     Cv(gesticam_host::recognize_cmd::CvArgs),
     /// Writes MSRC-12 sequences as gesticam recordings (.gcrec).
@@ -386,6 +389,7 @@ fn main() -> Result<()> {
         },
         Command::Train(a) => gesticam_host::recognize_cmd::train(&a)?,
         Command::Eval(a) => gesticam_host::recognize_cmd::eval(&a)?,
+        Command::Tune(a) => gesticam_host::recognize_cmd::tune(&a)?,
         Command::Cv(a) => gesticam_host::recognize_cmd::cv(&a)?,
         Command::ExportRecording(a) => gesticam_host::recognize_cmd::export(&a)?,
         Command::Vectors { action } => match action {

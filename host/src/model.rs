@@ -104,8 +104,14 @@ pub struct Manifest {
     pub config: TrainConfig,
     /// Wall-clock seconds of training (networks only).
     pub train_seconds: f64,
-    /// Validation macro-F1 (over present gestures) at the chosen thresholds.
+    /// Validation macro-F1 (over present gestures) at the chosen thresholds (after
+    /// [`tune`]: on the tuning subjects).
     pub validation_macro_f1: f64,
+    /// Subjects the decision settings were chosen on again by [`tune`] (`gesticam tune`),
+    /// after training; empty when they are the training's own choice on
+    /// `validation_subjects`.
+    #[serde(default)]
+    pub tuned_subjects: Vec<u32>,
 }
 
 /// The networks of one input size, in both formats.
@@ -461,6 +467,7 @@ fn fit_generic<const F: usize, const I: usize>(
         peak_frames: 0,
         train_subjects: subjects(fit),
         validation_subjects: subjects(val),
+        tuned_subjects: Vec::new(),
         config: cfg.clone(),
         train_seconds: secs,
         validation_macro_f1: 0.0,
@@ -609,6 +616,18 @@ const REFINE: usize = 3;
 /// ascent on the thresholds; on the best result, one pass over the per-gesture refractory
 /// periods and one more over the thresholds.
 pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig) -> Result<()> {
+    select_for(model, seqs, cfg, &[true; GESTURES])
+}
+
+/// [`select_thresholds`] for the gestures marked in `tunable` only: every other gesture keeps
+/// the model's threshold and per-gesture refractory period (sequences without a tag of a
+/// gesture can only teach it to never fire).
+fn select_for(
+    model: &mut Model,
+    seqs: &[Sequence],
+    cfg: &TrainConfig,
+    tunable: &[bool; GESTURES],
+) -> Result<()> {
     let never = DeciderConfig {
         threshold: [f32::INFINITY; GESTURES],
         ..model.manifest.decider()?
@@ -629,7 +648,7 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
         bail!("peak_grid must not be empty ([0] = no peak picking)");
     }
     let per_gesture = |cur: &mut (f64, DeciderConfig<GESTURES>)| {
-        for g in (0..GESTURES).filter(|_| cfg.per_gesture_thresholds) {
+        for g in (0..GESTURES).filter(|&g| cfg.per_gesture_thresholds && tunable[g]) {
             let mut d = cur.1;
             for &t in grid {
                 d.threshold[g] = t;
@@ -654,12 +673,18 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
             delay_frames: delay,
             smoothing,
             peak_frames,
-            gesture_refractory_frames: [0; GESTURES],
+            gesture_refractory_frames: core::array::from_fn(|g| {
+                if tunable[g] {
+                    0
+                } else {
+                    base.gesture_refractory_frames[g]
+                }
+            }),
             ..base
         };
         let mut cur = (f64::NEG_INFINITY, d);
         for &t in grid {
-            d.threshold = [t; GESTURES];
+            d.threshold = core::array::from_fn(|g| if tunable[g] { t } else { base.threshold[g] });
             let f = val_f1(&cache, d);
             if f > cur.0 {
                 cur = (f, d);
@@ -679,7 +704,7 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
     }
     if !cfg.gesture_refractory_grid.is_empty() {
         // per-gesture refractory periods on the best setting, then the thresholds once more
-        for g in 0..GESTURES {
+        for g in (0..GESTURES).filter(|&g| tunable[g]) {
             let mut d = best.1;
             for &w in &cfg.gesture_refractory_grid {
                 d.gesture_refractory_frames[g] = w;
@@ -699,6 +724,66 @@ pub fn select_thresholds(model: &mut Model, seqs: &[Sequence], cfg: &TrainConfig
     model.manifest.gesture_refractory_frames = best.1.gesture_refractory_frames.to_vec();
     model.manifest.validation_macro_f1 = best.0;
     Ok(())
+}
+
+/// What [`tune`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tuned {
+    /// Macro-F1 over the gestures present in the tuning sequences with the model's settings
+    /// before tuning.
+    pub before: f64,
+    /// The same with the settings chosen on them (the grids of the model's own training
+    /// configuration, searched as in training).
+    pub chosen: f64,
+    /// Whether the chosen settings were kept: only when they score at least `before` on the
+    /// tuning sequences; otherwise the model keeps its settings.
+    pub kept: bool,
+}
+
+/// Chooses a trained model's decision settings again — thresholds, refractory periods, event
+/// delay, smoothing, peak picking — on other labelled sequences, for instance a new user's own
+/// recordings, by the search training runs on its validation subjects ([`select_thresholds`]
+/// with the grids of the model's training configuration). A gesture without a tag in `seqs`
+/// keeps its threshold and its refractory period. The networks are not touched. The new
+/// settings are kept only when they are at least as good on `seqs` as the old ones; the
+/// manifest then records `subjects` as `tuned_subjects` and their macro-F1 as
+/// `validation_macro_f1`.
+pub fn tune(model: &mut Model, seqs: &[Sequence], subjects: &[u32]) -> Result<Tuned> {
+    if seqs.is_empty() {
+        bail!("no sequences to tune on (subjects {subjects:?})");
+    }
+    if seqs.iter().all(|s| s.tags.is_empty()) {
+        bail!(
+            "the {} sequences to tune on hold no tags (subjects {subjects:?})",
+            seqs.len()
+        );
+    }
+    let (counts, _) = model.evaluate(seqs, false)?;
+    let before = present_macro_f1(&counts);
+    let old = model.manifest.clone();
+    let cfg = old.config.clone();
+    let mut tunable = [false; GESTURES];
+    for t in seqs.iter().flat_map(|s| &s.tags) {
+        if let Some(x) = tunable.get_mut(t.gesture as usize) {
+            *x = true;
+        }
+    }
+    select_for(model, seqs, &cfg, &tunable)?;
+    // scored by the recogniser itself, as `before` was (the search scores cached outputs)
+    let (counts, _) = model.evaluate(seqs, false)?;
+    let chosen = present_macro_f1(&counts);
+    model.manifest.validation_macro_f1 = chosen;
+    let kept = chosen >= before;
+    if kept {
+        model.manifest.tuned_subjects = subjects.to_vec();
+    } else {
+        model.manifest = old;
+    }
+    Ok(Tuned {
+        before,
+        chosen,
+        kept,
+    })
 }
 
 /// Loads the sequences of `subjects`, splits off validation subjects, and trains.

@@ -1,4 +1,4 @@
-//! The recognition subcommands of `gesticam`: `train`, `eval`, `cv`, `bench` and
+//! The recognition subcommands of `gesticam`: `train`, `eval`, `tune`, `cv`, `bench` and
 //! `export-recording`. Each takes a folder of MSRC-12 sequences or of `.gcrec` recordings.
 
 use crate::eval::{Counts, Scores, report, scores};
@@ -56,6 +56,29 @@ pub struct EvalArgs {
     /// Also write every event and tag as CSV (`sequence,kind,frame,gesture`) to this file.
     #[arg(long)]
     pub events: Option<PathBuf>,
+}
+
+/// `gesticam tune`.
+#[derive(Args, Debug)]
+pub struct TuneArgs {
+    /// Folder of MSRC-12 sequences or `.gcrec` recordings to choose the settings on (for
+    /// instance a new user's own recordings, with tags).
+    #[arg(long)]
+    pub msrc12: PathBuf,
+    /// The trained model folder.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Subjects whose sequences are tuned on.
+    #[arg(long, default_value = "1-10")]
+    pub subjects: String,
+    /// Also tune on the model's own validation subjects, read from this folder of MSRC-12
+    /// sequences or recordings (the training data): the new settings then fit the new user
+    /// without forgetting the people they were first chosen on.
+    #[arg(long)]
+    pub with_validation: Option<PathBuf>,
+    /// The model folder to write (the same networks, the new decision settings).
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// `gesticam cv`.
@@ -232,6 +255,80 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
             ns / 1e3
         );
     }
+    Ok(())
+}
+
+/// Runs `gesticam tune`: the model's decision settings chosen again on other labelled
+/// sequences (the networks unchanged).
+pub fn tune(a: &TuneArgs) -> Result<()> {
+    let mut model = Model::load(&a.model)?;
+    let subjects = parse_subjects(&a.subjects)?;
+    let mut seqs = load(&a.msrc12, &subjects)?;
+    if seqs.is_empty() {
+        bail!(
+            "{}: no sequences of subjects {subjects:?} to tune on",
+            a.msrc12.display()
+        );
+    }
+    if let Some(dir) = &a.with_validation {
+        let val = &model.manifest.validation_subjects;
+        let extra = load(dir, val)?;
+        if extra.is_empty() {
+            bail!(
+                "{}: none of the model's validation subjects {val:?}",
+                dir.display()
+            );
+        }
+        seqs.extend(extra);
+    }
+    let present: Vec<u32> = {
+        let mut v: Vec<u32> = seqs.iter().map(|s| s.subject).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let m = &model.manifest;
+    let overlap: Vec<u32> = present
+        .iter()
+        .copied()
+        .filter(|s| m.train_subjects.contains(s) || m.validation_subjects.contains(s))
+        .collect();
+    if !overlap.is_empty() && a.with_validation.is_none() {
+        eprintln!(
+            "note: subjects {overlap:?} were used in training; settings chosen on them favour them"
+        );
+    }
+    let t0 = Instant::now();
+    let t = crate::model::tune(&mut model, &seqs, &present)?;
+    let m = &model.manifest;
+    println!(
+        "macro-F1 over the gestures present, subjects {present:?}: {:.3} with the trained settings, {:.3} with the settings chosen on them ({:.1} s)",
+        t.before,
+        t.chosen,
+        t0.elapsed().as_secs_f64()
+    );
+    if t.kept {
+        println!(
+            "kept the new settings: refractory {} frames, delay {}, smoothing {}, peak {}, thresholds {:?}, per-gesture refractory {:?}",
+            m.refractory_frames,
+            m.delay_frames,
+            m.smoothing,
+            m.peak_frames,
+            m.thresholds,
+            m.gesture_refractory_frames
+        );
+    } else {
+        println!("the trained settings are better on these sequences; kept them");
+    }
+    model.save(&a.out)?;
+    for f in ["loss.png", "loss.csv"] {
+        let (from, to) = (a.model.join(f), a.out.join(f));
+        if from.exists() && from != to {
+            std::fs::copy(&from, &to)
+                .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;
+        }
+    }
+    println!("wrote {}", a.out.display());
     Ok(())
 }
 

@@ -64,6 +64,23 @@ fn quick_config() -> TrainConfig {
     }
 }
 
+/// Adds untagged bumps of gesture `g`, `amplitude` times the size of a tagged one, halfway
+/// between the tagged ones (a user's restless movements).
+fn with_decoys(mut s: Sequence, g: u8, amplitude: f32) -> Sequence {
+    for (t, f) in s.frames.iter_mut().enumerate() {
+        let phase = t % 60;
+        if let (Some(v), true) = (f.as_mut(), phase < 20) {
+            let bump = amplitude * (phase as f32 / 20.0 * std::f32::consts::PI).sin();
+            for (k, x) in v.iter_mut().enumerate() {
+                if k % 12 == g as usize {
+                    *x += 2.0 * bump;
+                }
+            }
+        }
+    }
+    s
+}
+
 fn synthetic_model() -> (Model, Vec<Sequence>) {
     let seqs: Vec<Sequence> = (1..=4)
         .flat_map(|s| (0..3).map(move |g| synthetic(s, g, 1800)))
@@ -238,6 +255,84 @@ fn ensembles_average_seeded_sets_and_bad_layouts_are_refused() {
         old.run(&seqs[0], false).unwrap(),
         single.run(&seqs[0], false).unwrap()
     );
+}
+
+#[test]
+fn tuning_rechooses_decision_settings_on_a_new_user_and_leaves_the_networks() {
+    let (m, _) = synthetic_model();
+    let dir = tmp("tune-before");
+    m.save(&dir).unwrap();
+    // a new user who performs gestures 0 and 1 only, with restless half-size movements of
+    // the same kind between them, on which the trained thresholds fire
+    let user: Vec<Sequence> = (0..2)
+        .map(|g| with_decoys(synthetic(5, g, 1800), g, 0.5))
+        .collect();
+    let mut tuned = Model::load(&dir).unwrap();
+    let t = model::tune(&mut tuned, &user, &[5]).unwrap();
+    assert!(t.kept && t.chosen > t.before, "{t:?}");
+    let (old, new) = (&m.manifest, &tuned.manifest);
+    // the decoys are answered by higher thresholds for the user's gestures
+    for g in 0..2 {
+        assert!(
+            new.thresholds[g] > old.thresholds[g],
+            "gesture {g}: {} -> {}",
+            old.thresholds[g],
+            new.thresholds[g]
+        );
+    }
+    assert_eq!(new.tuned_subjects, vec![5]);
+    let (c, _) = tuned.evaluate(&user, false).unwrap();
+    assert_eq!(
+        new.validation_macro_f1,
+        gesticam_host::eval::present_macro_f1(&c)
+    );
+    assert_eq!(new.validation_macro_f1, t.chosen);
+    // the gestures without a tag in the tuning set keep their threshold and refractory period
+    for g in 2..12 {
+        assert_eq!(new.thresholds[g], old.thresholds[g], "gesture {g}");
+        assert_eq!(
+            new.gesture_refractory_frames[g], old.gesture_refractory_frames[g],
+            "gesture {g}"
+        );
+    }
+    // the networks are byte for byte the trained ones
+    let out = tmp("tune-after");
+    tuned.save(&out).unwrap();
+    for e in &new.nets {
+        for f in [&e.f32_file, &e.q15_file] {
+            assert_eq!(
+                std::fs::read(dir.join(f)).unwrap(),
+                std::fs::read(out.join(f)).unwrap(),
+                "{f}"
+            );
+        }
+    }
+    // a manifest from before `tune` existed loads with no tuned subjects
+    let mj = out.join("model.json");
+    let mut j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&mj).unwrap()).unwrap();
+    j.as_object_mut().unwrap().remove("tuned_subjects");
+    std::fs::write(&mj, j.to_string()).unwrap();
+    assert!(
+        Model::load(&out)
+            .unwrap()
+            .manifest
+            .tuned_subjects
+            .is_empty()
+    );
+
+    // nothing to tune on: clear errors, the model unchanged
+    let mut again = Model::load(&dir).unwrap();
+    let e = model::tune(&mut again, &[], &[5]).unwrap_err().to_string();
+    assert!(e.contains("no sequences"), "{e}");
+    let mut untagged = user[0].clone();
+    untagged.tags.clear();
+    let e = model::tune(&mut again, &[untagged], &[5])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no tags"), "{e}");
+    assert_eq!(again.manifest.thresholds, old.thresholds);
+    assert!(again.manifest.tuned_subjects.is_empty());
 }
 
 #[test]
