@@ -749,6 +749,18 @@ pub struct Tuned {
 /// manifest then records `subjects` as `tuned_subjects` and their macro-F1 as
 /// `validation_macro_f1`.
 pub fn tune(model: &mut Model, seqs: &[Sequence], subjects: &[u32]) -> Result<Tuned> {
+    let cfg = model.manifest.config.clone();
+    tune_with(model, seqs, subjects, &cfg)
+}
+
+/// [`tune`] with the search's grids and switches taken from `search` instead of the model's
+/// training configuration (e.g. `per_gesture_thresholds = false` for a few recordings).
+pub fn tune_with(
+    model: &mut Model,
+    seqs: &[Sequence],
+    subjects: &[u32],
+    search: &TrainConfig,
+) -> Result<Tuned> {
     if seqs.is_empty() {
         bail!("no sequences to tune on (subjects {subjects:?})");
     }
@@ -761,14 +773,13 @@ pub fn tune(model: &mut Model, seqs: &[Sequence], subjects: &[u32]) -> Result<Tu
     let (counts, _) = model.evaluate(seqs, false)?;
     let before = present_macro_f1(&counts);
     let old = model.manifest.clone();
-    let cfg = old.config.clone();
     let mut tunable = [false; GESTURES];
     for t in seqs.iter().flat_map(|s| &s.tags) {
         if let Some(x) = tunable.get_mut(t.gesture as usize) {
             *x = true;
         }
     }
-    select_for(model, seqs, &cfg, &tunable)?;
+    select_for(model, seqs, search, &tunable)?;
     // scored by the recogniser itself, as `before` was (the search scores cached outputs)
     let (counts, _) = model.evaluate(seqs, false)?;
     let chosen = present_macro_f1(&counts);

@@ -35,18 +35,45 @@ pub struct TrainArgs {
     pub out: PathBuf,
 }
 
-/// `gesticam eval`.
+/// A model and the labelled sequences it reads (`eval`, `tune`).
 #[derive(Args, Debug)]
-pub struct EvalArgs {
+pub struct ModelOn {
     /// Folder of MSRC-12 sequences or `.gcrec` recordings.
     #[arg(long)]
     pub msrc12: PathBuf,
     /// The model folder.
     #[arg(long)]
     pub model: PathBuf,
-    /// Subjects to evaluate on.
+    /// Subjects whose sequences are read.
     #[arg(long, default_value = "1-10")]
     pub subjects: String,
+}
+
+impl ModelOn {
+    /// Loads the model, then the sequences of the subjects (clear errors naming the folder).
+    fn open(&self) -> Result<(Model, Vec<u32>, Vec<Sequence>)> {
+        let model = Model::load(&self.model)?;
+        let subjects = parse_subjects(&self.subjects)?;
+        let seqs = load(&self.msrc12, &subjects)?;
+        Ok((model, subjects, seqs))
+    }
+}
+
+/// Those of `subjects` the model was trained on or chose its settings on.
+fn seen_by(m: &crate::model::Manifest, subjects: &[u32]) -> Vec<u32> {
+    subjects
+        .iter()
+        .copied()
+        .filter(|s| m.train_subjects.contains(s) || m.validation_subjects.contains(s))
+        .collect()
+}
+
+/// `gesticam eval`.
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// The model and the sequences it is evaluated on.
+    #[command(flatten)]
+    pub on: ModelOn,
     /// Print JSON (`macro_f1`, `micro_f1`, `arms_macro_f1`, `per_gesture`, …) instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -61,21 +88,21 @@ pub struct EvalArgs {
 /// `gesticam tune`.
 #[derive(Args, Debug)]
 pub struct TuneArgs {
-    /// Folder of MSRC-12 sequences or `.gcrec` recordings to choose the settings on (for
-    /// instance a new user's own recordings, with tags).
-    #[arg(long)]
-    pub msrc12: PathBuf,
-    /// The trained model folder.
-    #[arg(long)]
-    pub model: PathBuf,
-    /// Subjects whose sequences are tuned on.
-    #[arg(long, default_value = "1-10")]
-    pub subjects: String,
+    /// The trained model and the sequences its settings are chosen on (for instance a new
+    /// user's own recordings, with tags).
+    #[command(flatten)]
+    pub on: ModelOn,
     /// Also tune on the model's own validation subjects, read from this folder of MSRC-12
     /// sequences or recordings (the training data): the new settings then fit the new user
     /// without forgetting the people they were first chosen on.
     #[arg(long)]
     pub with_validation: Option<PathBuf>,
+    /// A TOML of training-configuration fields that replace the model's own for the search
+    /// (`threshold_grid`, `refractory_grid`, `delay_grid`, `smoothing_grid`, `peak_grid`,
+    /// `gesture_refractory_grid`, `per_gesture_thresholds`); the model's configuration is
+    /// recorded unchanged.
+    #[arg(long)]
+    pub grids: Option<PathBuf>,
     /// The model folder to write (the same networks, the new decision settings).
     #[arg(long)]
     pub out: PathBuf,
@@ -207,17 +234,8 @@ struct EvalJson<'a> {
 
 /// Runs `gesticam eval`.
 pub fn eval(a: &EvalArgs) -> Result<()> {
-    let model = Model::load(&a.model)?;
-    let subjects = parse_subjects(&a.subjects)?;
-    let seqs = load(&a.msrc12, &subjects)?;
-    let overlap: Vec<u32> = subjects
-        .iter()
-        .copied()
-        .filter(|s| {
-            model.manifest.train_subjects.contains(s)
-                || model.manifest.validation_subjects.contains(s)
-        })
-        .collect();
+    let (model, subjects, seqs) = a.on.open()?;
+    let overlap = seen_by(&model.manifest, &subjects);
     if !overlap.is_empty() {
         eprintln!("note: subjects {overlap:?} were used in training or threshold selection");
     }
@@ -261,13 +279,11 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
 /// Runs `gesticam tune`: the model's decision settings chosen again on other labelled
 /// sequences (the networks unchanged).
 pub fn tune(a: &TuneArgs) -> Result<()> {
-    let mut model = Model::load(&a.model)?;
-    let subjects = parse_subjects(&a.subjects)?;
-    let mut seqs = load(&a.msrc12, &subjects)?;
+    let (mut model, subjects, mut seqs) = a.on.open()?;
     if seqs.is_empty() {
         bail!(
             "{}: no sequences of subjects {subjects:?} to tune on",
-            a.msrc12.display()
+            a.on.msrc12.display()
         );
     }
     if let Some(dir) = &a.with_validation {
@@ -287,19 +303,26 @@ pub fn tune(a: &TuneArgs) -> Result<()> {
         v.dedup();
         v
     };
-    let m = &model.manifest;
-    let overlap: Vec<u32> = present
-        .iter()
-        .copied()
-        .filter(|s| m.train_subjects.contains(s) || m.validation_subjects.contains(s))
-        .collect();
+    let overlap = seen_by(&model.manifest, &present);
     if !overlap.is_empty() && a.with_validation.is_none() {
         eprintln!(
             "note: subjects {overlap:?} were used in training; settings chosen on them favour them"
         );
     }
+    let search = match &a.grids {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            model
+                .manifest
+                .config
+                .overlaid(&text)
+                .with_context(|| format!("{}: bad search settings", p.display()))?
+        }
+        None => model.manifest.config.clone(),
+    };
     let t0 = Instant::now();
-    let t = crate::model::tune(&mut model, &seqs, &present)?;
+    let t = crate::model::tune_with(&mut model, &seqs, &present, &search)?;
     let m = &model.manifest;
     println!(
         "macro-F1 over the gestures present, subjects {present:?}: {:.3} with the trained settings, {:.3} with the settings chosen on them ({:.1} s)",
@@ -322,7 +345,7 @@ pub fn tune(a: &TuneArgs) -> Result<()> {
     }
     model.save(&a.out)?;
     for f in ["loss.png", "loss.csv"] {
-        let (from, to) = (a.model.join(f), a.out.join(f));
+        let (from, to) = (a.on.model.join(f), a.out.join(f));
         if from.exists() && from != to {
             std::fs::copy(&from, &to)
                 .with_context(|| format!("copying {} to {}", from.display(), to.display()))?;

@@ -438,9 +438,70 @@ impl TrainConfig {
 
     /// Reads a TOML configuration; missing fields take the [`TrainConfig::better`] defaults.
     pub fn from_toml(text: &str) -> Result<Self> {
-        let c: TrainConfig = toml::from_str(text)?;
+        let t: toml::Table = toml::from_str(text)?;
+        Self::check_fields(&t)?;
+        let c: TrainConfig = t.try_into()?;
         c.validate()?;
         Ok(c)
+    }
+
+    /// This configuration with the fields of a TOML text put over it (the other fields stay
+    /// as they are; unknown fields are refused, as in [`TrainConfig::from_toml`]).
+    pub fn overlaid(&self, text: &str) -> Result<Self> {
+        let over: toml::Table = toml::from_str(text)?;
+        Self::check_fields(&over)?;
+        let mut t = toml::Table::try_from(self)?;
+        for (k, v) in over {
+            match (t.get_mut(&k), v) {
+                // a partial `[gate]` table changes only the fields it names
+                (Some(toml::Value::Table(base)), toml::Value::Table(part)) if k == "gate" => {
+                    base.extend(part)
+                }
+                (_, v) => {
+                    t.insert(k, v);
+                }
+            }
+        }
+        let c: TrainConfig = t.try_into()?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Refuses a field (or a field of `[gate]` or `[optimizer]`) that no configuration has: a
+    /// misspelt name would otherwise be ignored without a word.
+    fn check_fields(t: &toml::Table) -> Result<()> {
+        let known = toml::Table::try_from(TrainConfig::better())?;
+        let keys = |v: &toml::Value| -> Vec<String> {
+            v.as_table()
+                .map(|t| t.keys().cloned().collect())
+                .unwrap_or_default()
+        };
+        let mut optimizer_keys = keys(&toml::Value::try_from(TrainConfig::better().optimizer)?);
+        optimizer_keys.extend(keys(&toml::Value::try_from(
+            TrainConfig::thesis().optimizer,
+        )?));
+        for (k, v) in t {
+            let Some(default) = known.get(k) else {
+                bail!(
+                    "unknown field `{k}`; the fields are: {}",
+                    known.keys().cloned().collect::<Vec<_>>().join(", ")
+                );
+            };
+            let allowed = match k.as_str() {
+                "gate" => keys(default),
+                "optimizer" => optimizer_keys.clone(),
+                _ => continue,
+            };
+            for f in keys(v) {
+                if !allowed.contains(&f) {
+                    bail!(
+                        "unknown field `{f}` in [{k}]; its fields are: {}",
+                        allowed.join(", ")
+                    );
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Checks the settings a TOML file or a caller may get wrong (training refuses a
@@ -1819,6 +1880,35 @@ mod tests {
         untagged.tags.clear();
         assert_eq!(augment(&[untagged], &cfg(vec![3])).len(), 1);
         // the field parses; a gesture number outside 1..=12 is refused with a clear error
+        // a misspelt field is refused by name, at the top level and in [gate] / [optimizer]
+        for (bad, name) in [
+            ("validaton_subjects = 4", "validaton_subjects"),
+            ("[gate]\nidle = 4", "idle"),
+            (
+                "[optimizer]\nkind = \"adam\"\nlearning_rate = 0.1",
+                "learning_rate",
+            ),
+        ] {
+            let e = TrainConfig::from_toml(bad).unwrap_err().to_string();
+            assert!(
+                e.contains("unknown field") && e.contains(name),
+                "{bad}: {e}"
+            );
+        }
+        // every field of a full configuration is known, and an overlay changes only what it names
+        let t = toml::to_string(&TrainConfig::thesis()).unwrap();
+        assert_eq!(TrainConfig::from_toml(&t).unwrap(), TrainConfig::thesis());
+        let o = TrainConfig::thesis()
+            .overlaid("per_gesture_thresholds = false\n[gate]\nidle_frames = 4")
+            .unwrap();
+        assert!(!o.per_gesture_thresholds && o.gate.idle_frames == 4);
+        assert_eq!(o.gate.lower, TrainConfig::thesis().gate.lower);
+        assert_eq!(o.optimizer, TrainConfig::thesis().optimizer);
+        assert!(
+            TrainConfig::thesis()
+                .overlaid("threshold_gird = [0.5]")
+                .is_err()
+        );
         let c = TrainConfig::from_toml("mirror_gestures = [1, 5, 11]").unwrap();
         assert_eq!(c.mirror_gestures, vec![1, 5, 11]);
         assert!(TrainConfig::better().mirror_gestures.is_empty());

@@ -321,6 +321,19 @@ fn tuning_rechooses_decision_settings_on_a_new_user_and_leaves_the_networks() {
             .is_empty()
     );
 
+    // other search settings (`tune --grids`): one common threshold for the user's gestures;
+    // the model's recorded training configuration stays as it was
+    let common = old
+        .config
+        .overlaid("per_gesture_thresholds = false")
+        .unwrap();
+    let mut c = Model::load(&dir).unwrap();
+    let t = model::tune_with(&mut c, &user, &[5], &common).unwrap();
+    assert!(t.kept, "{t:?}");
+    assert_eq!(c.manifest.thresholds[0], c.manifest.thresholds[1]);
+    assert_eq!(c.manifest.thresholds[2..], old.thresholds[2..]);
+    assert_eq!(c.manifest.config, old.config);
+
     // nothing to tune on: clear errors, the model unchanged
     let mut again = Model::load(&dir).unwrap();
     let e = model::tune(&mut again, &[], &[5]).unwrap_err().to_string();
