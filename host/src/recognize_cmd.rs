@@ -59,12 +59,25 @@ impl ModelOn {
     }
 }
 
-/// Those of `subjects` the model was trained on or chose its settings on.
+/// The subjects of `seqs`, sorted, each once.
+fn subjects_of(seqs: &[Sequence]) -> Vec<u32> {
+    let mut v: Vec<u32> = seqs.iter().map(|s| s.subject).collect();
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+/// Those of `subjects` the model was trained on or chose its settings on (in training or by
+/// `tune`).
 fn seen_by(m: &crate::model::Manifest, subjects: &[u32]) -> Vec<u32> {
     subjects
         .iter()
         .copied()
-        .filter(|s| m.train_subjects.contains(s) || m.validation_subjects.contains(s))
+        .filter(|s| {
+            m.train_subjects.contains(s)
+                || m.validation_subjects.contains(s)
+                || m.tuned_subjects.contains(s)
+        })
         .collect()
 }
 
@@ -234,10 +247,12 @@ struct EvalJson<'a> {
 
 /// Runs `gesticam eval`.
 pub fn eval(a: &EvalArgs) -> Result<()> {
-    let (model, subjects, seqs) = a.on.open()?;
-    let overlap = seen_by(&model.manifest, &subjects);
+    let (model, _, seqs) = a.on.open()?;
+    let overlap = seen_by(&model.manifest, &subjects_of(&seqs));
     if !overlap.is_empty() {
-        eprintln!("note: subjects {overlap:?} were used in training or threshold selection");
+        eprintln!(
+            "note: subjects {overlap:?} were used in training, threshold selection or tuning"
+        );
     }
     let (c, ns) = model.evaluate(&seqs, a.fixed)?;
     let s = scores(&c);
@@ -297,12 +312,7 @@ pub fn tune(a: &TuneArgs) -> Result<()> {
         }
         seqs.extend(extra);
     }
-    let present: Vec<u32> = {
-        let mut v: Vec<u32> = seqs.iter().map(|s| s.subject).collect();
-        v.sort_unstable();
-        v.dedup();
-        v
-    };
+    let present = subjects_of(&seqs);
     let overlap = seen_by(&model.manifest, &present);
     if !overlap.is_empty() && a.with_validation.is_none() {
         eprintln!(
