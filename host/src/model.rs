@@ -263,6 +263,14 @@ impl Model {
         Ok(self.run_with(seq, fixed, d, false)?.0)
     }
 
+    /// The scores the decider sees at every frame (before its smoothing): `None` at a gap or
+    /// before the window filled, else the 12 gesture scores (after the hand rules) and the
+    /// preparation and retraction scores.
+    pub fn scores(&self, seq: &Sequence, fixed: bool) -> Result<FrameScores> {
+        let d = self.manifest.decider()?;
+        Ok(self.run_with(seq, fixed, d, true)?.1)
+    }
+
     fn run_with(
         &self,
         seq: &Sequence,

@@ -96,6 +96,10 @@ pub struct EvalArgs {
     /// Also write every event and tag as CSV (`sequence,kind,frame,gesture`) to this file.
     #[arg(long)]
     pub events: Option<PathBuf>,
+    /// Also write the scores the decider sees at every frame with a pose as CSV
+    /// (`sequence,frame,g1,…,g12,preparation,retraction`) to this file.
+    #[arg(long)]
+    pub scores: Option<PathBuf>,
 }
 
 /// `gesticam tune`.
@@ -265,6 +269,26 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
             }
             for t in &q.tags {
                 let _ = writeln!(out, "{},tag,{},{}", q.name, t.frame, t.gesture + 1);
+            }
+        }
+        std::fs::write(p, out).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &a.scores {
+        use std::fmt::Write as _;
+        let mut out = String::from("sequence,frame");
+        for g in 1..=GESTURES {
+            let _ = write!(out, ",g{g}");
+        }
+        out.push_str(",preparation,retraction\n");
+        for q in &seqs {
+            for (f, s) in model.scores(q, a.fixed)?.iter().enumerate() {
+                if let Some((g, prep, retr)) = s {
+                    let _ = write!(out, "{},{f}", q.name);
+                    for x in g {
+                        let _ = write!(out, ",{x}");
+                    }
+                    let _ = writeln!(out, ",{prep},{retr}");
+                }
             }
         }
         std::fs::write(p, out).with_context(|| format!("writing {}", p.display()))?;

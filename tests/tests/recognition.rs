@@ -368,6 +368,15 @@ fn nan_and_gaps_in_features_are_defined() {
             "an event on a NaN or missing frame: {ev:?}"
         );
     }
+    // the scores the decider sees: one entry per frame, none on a missing pose
+    let sc = m.scores(&s, false).unwrap();
+    assert_eq!(sc.len(), s.frames.len());
+    assert!(sc[100..130].iter().all(Option::is_none));
+    assert!(
+        sc.iter()
+            .flatten()
+            .all(|(g, p, r)| { g.iter().chain([p, r]).all(|x| (0.0..=1.0).contains(x)) })
+    );
     // a sequence of NaN only never fires
     let mut all_nan = seqs[0].clone();
     all_nan
