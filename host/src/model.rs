@@ -778,8 +778,15 @@ pub fn tune_with(
             seqs.len()
         );
     }
-    let (counts, _) = model.evaluate(seqs, false)?;
-    let before = present_macro_f1(&counts);
+    // scored by the recogniser itself before and after (the search scores cached outputs)
+    let f1 = |m: &Model| -> Result<f64> {
+        let mut c = Counts::default();
+        for s in seqs {
+            c.add(&match_events(&m.run(s, false)?, &s.tags));
+        }
+        Ok(present_macro_f1(&c))
+    };
+    let before = f1(model)?;
     let old = model.manifest.clone();
     let mut tunable = [false; GESTURES];
     for t in seqs.iter().flat_map(|s| &s.tags) {
@@ -788,9 +795,7 @@ pub fn tune_with(
         }
     }
     select_for(model, seqs, search, &tunable)?;
-    // scored by the recogniser itself, as `before` was (the search scores cached outputs)
-    let (counts, _) = model.evaluate(seqs, false)?;
-    let chosen = present_macro_f1(&counts);
+    let chosen = f1(model)?;
     model.manifest.validation_macro_f1 = chosen;
     let kept = chosen >= before;
     if kept {

@@ -318,23 +318,10 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
 /// Runs `gesticam tune`: the model's decision settings chosen again on other labelled
 /// sequences (the networks unchanged).
 pub fn tune(a: &TuneArgs) -> Result<()> {
-    let (mut model, subjects, mut seqs) = a.on.open()?;
-    if seqs.is_empty() {
-        bail!(
-            "{}: no sequences of subjects {subjects:?} to tune on",
-            a.on.msrc12.display()
-        );
-    }
+    // `load` refuses a folder without sequences of the subjects asked for, naming both
+    let (mut model, _, mut seqs) = a.on.open()?;
     if let Some(dir) = &a.with_validation {
-        let val = &model.manifest.validation_subjects;
-        let extra = load(dir, val)?;
-        if extra.is_empty() {
-            bail!(
-                "{}: none of the model's validation subjects {val:?}",
-                dir.display()
-            );
-        }
-        seqs.extend(extra);
+        seqs.extend(load(dir, &model.manifest.validation_subjects)?);
     }
     let present = subjects_of(&seqs);
     let overlap = seen_by(&model.manifest, &present);
