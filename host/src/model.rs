@@ -359,7 +359,15 @@ impl Model {
         let p = dir.join("model.json");
         let text =
             std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
-        let m: Manifest = serde_json::from_str(&text)
+        let mut raw: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a model manifest", p.display()))?;
+        // A configuration field missing from a manifest takes `better`'s value, except the
+        // ones whose `better` value is not the old behaviour: models from before they existed
+        // were trained without them.
+        if let Some(c) = raw.get_mut("config").and_then(|c| c.as_object_mut()) {
+            c.entry("label_smoothing").or_insert(serde_json::json!(0.0));
+        }
+        let m: Manifest = serde_json::from_value(raw)
             .with_context(|| format!("{}: not a model manifest", p.display()))?;
         if m.format != FORMAT || !(1..=VERSION).contains(&m.version) {
             bail!(

@@ -202,6 +202,13 @@ pub struct TrainConfig {
     /// of every gesture plus `negatives` random rest windows; early stopping on the joint
     /// validation loss. The phase networks train alone as before (false, the default).
     pub joint_gestures: bool,
+    /// Label smoothing of the Adam cross-entropy: the hard stroke and rest targets become
+    /// `1 − ε` and `ε`, in `[0, 0.5)` (0.05; 0 = off, as before round 11 and in every preset
+    /// but `better` and `round11`). The networks then stop short of 0 and 1, which keeps their
+    /// level less particular to the people they were trained on. Early stopping still uses the
+    /// plain loss. Adam only; a TOML that picks the thesis optimiser or `joint_gestures` and
+    /// does not set it gets 0.
+    pub label_smoothing: f32,
 }
 
 impl Default for TrainConfig {
@@ -211,13 +218,25 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The better configuration: [`TrainConfig::round4`] (issue 5, fourth round; BENCHMARKS.md
-    /// round 8). Round 7 had adopted [`TrainConfig::round7`], but its evidence came from gate
-    /// copies that ran in step (every MSRC-12 recording begins with gap frames); once the
-    /// copies were fixed, scoring every 3rd frame no longer beat round 4 in the paired test.
+    /// The better configuration: [`TrainConfig::round11`] (issue 5, eleventh round;
+    /// BENCHMARKS.md round 11), round 4's with label smoothing. Round 7 had adopted
+    /// [`TrainConfig::round7`], but its evidence came from gate copies that ran in step (every
+    /// MSRC-12 recording begins with gap frames); once the copies were fixed, scoring every 3rd
+    /// frame no longer beat round 4 in the paired test.
     pub fn better() -> Self {
         TrainConfig {
             name: "better".into(),
+            ..TrainConfig::round11()
+        }
+    }
+
+    /// `better` of the eleventh round: [`TrainConfig::round4`] with label smoothing 0.05 on the
+    /// stroke and rest targets (`label_smoothing`). It passed round 11's paired test on the
+    /// inner folds (+0.013 macro-F1, +0.012 arms-only over seeds 5–9, each more than 3 SE).
+    pub fn round11() -> Self {
+        TrainConfig {
+            name: "round11".into(),
+            label_smoothing: 0.05,
             ..TrainConfig::round4()
         }
     }
@@ -324,6 +343,7 @@ impl TrainConfig {
             soft_margin: 0,
             hard_negative_weight: 1.0,
             joint_gestures: false,
+            label_smoothing: 0.0,
         }
     }
 
@@ -361,17 +381,18 @@ impl TrainConfig {
         }
     }
 
-    /// A named built-in configuration: `better`, `round2`, `round3`, `round4` and `round7` (the
-    /// second to fourth and the seventh rounds' `better`; `better` is `round4`, `round7` is it
-    /// scored every 3rd frame), `warp` (`round4` with time-warped copies, see
-    /// [`TrainConfig::warp`]),
+    /// A named built-in configuration: `better`, `round2`, `round3`, `round4`, `round7` and
+    /// `round11` (the second to fourth, the seventh and the eleventh rounds' `better`; `better`
+    /// is `round11`, which is `round4` with label smoothing; `round7` is `round4` scored every
+    /// 3rd frame), `warp` (`round4` with time-warped copies, see [`TrainConfig::warp`]),
     /// `thesis`, `previous` (see [`TrainConfig::previous`]), `stride` (`round2` scored every
     /// 6th frame only, trained on those windows), or an ablation of `better`: `no-features`
     /// (thesis features), `with-gate` (the motion gate instead of fixed-rate windows),
     /// `no-phase` (no preparation/retraction networks), `stride-ensemble3` (windows 6 frames
     /// apart instead of 9), `no-ensemble` (one network set on 20,000 negatives), `no-refit`
     /// (networks from the fitting subjects only), `no-smoothing` (no score smoothing, no
-    /// per-gesture refractory periods); `thesis-unbalanced` (the thesis without balancing).
+    /// per-gesture refractory periods), `no-label-smoothing` (hard 0 / 1 targets, i.e.
+    /// `round4`); `thesis-unbalanced` (the thesis without balancing).
     pub fn named(name: &str) -> Result<Self> {
         let b = TrainConfig::better();
         Ok(match name {
@@ -401,6 +422,12 @@ impl TrainConfig {
             "round3" => TrainConfig::round3(),
             "round4" => TrainConfig::round4(),
             "round7" => TrainConfig::round7(),
+            "round11" => TrainConfig::round11(),
+            "no-label-smoothing" => TrainConfig {
+                name: name.into(),
+                label_smoothing: 0.0,
+                ..b
+            },
             "warp" => TrainConfig::warp(),
             "stride" => TrainConfig {
                 name: name.into(),
@@ -431,7 +458,7 @@ impl TrainConfig {
             },
             "previous" => TrainConfig::previous(),
             other => bail!(
-                "unknown configuration {other:?} (better, round2, round3, round4, round7, warp, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing)"
+                "unknown configuration {other:?} (better, round2, round3, round4, round7, round11, warp, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing, no-label-smoothing)"
             ),
         })
     }
@@ -440,9 +467,20 @@ impl TrainConfig {
     pub fn from_toml(text: &str) -> Result<Self> {
         let t: toml::Table = toml::from_str(text)?;
         Self::check_fields(&t)?;
-        let c: TrainConfig = t.try_into()?;
+        let mut c: TrainConfig = t.clone().try_into()?;
+        c.plain_labels_unless_set(&t);
         c.validate()?;
         Ok(c)
+    }
+
+    /// `label_smoothing` is 0 when a TOML picks the thesis optimiser or `joint_gestures` and
+    /// does not set it: those train on plain 0 / 1 labels, so `better`'s default does not
+    /// carry over to them (setting it there explicitly is refused by `validate`).
+    fn plain_labels_unless_set(&mut self, t: &toml::Table) {
+        let plain = matches!(self.optimizer, Optimizer::Thesis { .. }) || self.joint_gestures;
+        if plain && !t.contains_key("label_smoothing") {
+            self.label_smoothing = 0.0;
+        }
     }
 
     /// This configuration with the fields of a TOML text put over it (the other fields stay
@@ -451,7 +489,7 @@ impl TrainConfig {
         let over: toml::Table = toml::from_str(text)?;
         Self::check_fields(&over)?;
         let mut t = toml::Table::try_from(self)?;
-        for (k, v) in over {
+        for (k, v) in over.clone() {
             match (t.get_mut(&k), v) {
                 // a partial `[gate]` table changes only the fields it names
                 (Some(toml::Value::Table(base)), toml::Value::Table(part)) if k == "gate" => {
@@ -462,7 +500,8 @@ impl TrainConfig {
                 }
             }
         }
-        let c: TrainConfig = t.try_into()?;
+        let mut c: TrainConfig = t.try_into()?;
+        c.plain_labels_unless_set(&over);
         c.validate()?;
         Ok(c)
     }
@@ -536,6 +575,15 @@ impl TrainConfig {
                 c.hard_negative_weight
             );
         }
+        if !(c.label_smoothing.is_finite() && (0.0..0.5).contains(&c.label_smoothing)) {
+            bail!(
+                "label_smoothing {}: expected a number in [0, 0.5) (0 = off)",
+                c.label_smoothing
+            );
+        }
+        if c.label_smoothing != 0.0 && !matches!(c.optimizer, Optimizer::Adam { .. }) {
+            bail!("label_smoothing needs the Adam optimiser (the thesis trains on 0 and 1)");
+        }
         if c.joint_gestures {
             if !matches!(c.optimizer, Optimizer::Adam { .. }) {
                 bail!("joint_gestures needs the Adam optimiser");
@@ -544,10 +592,11 @@ impl TrainConfig {
                 || c.weight_averaging != 0.0
                 || c.input_noise != 0.0
                 || c.hard_negative_weight != 1.0
+                || c.label_smoothing != 0.0
                 || c.oversample_positives
             {
                 bail!(
-                    "joint_gestures trains on plain class labels: soft_margin, weight_averaging, input_noise must be 0, hard_negative_weight 1 and oversample_positives false"
+                    "joint_gestures trains on plain class labels: soft_margin, weight_averaging, input_noise, label_smoothing must be 0, hard_negative_weight 1 and oversample_positives false"
                 );
             }
         }
@@ -1278,9 +1327,12 @@ pub fn train_one(
                             } else {
                                 1.0
                             };
-                            let p = if t { y } else { 1.0 - y };
-                            tot += (w * -(p.max(1e-7)).ln()) as f64;
-                            (w, if t { 1.0 } else { 0.0 })
+                            let ls = cfg.label_smoothing;
+                            let tv = if t { 1.0 - ls } else { ls };
+                            tot += (w * -(tv * y.max(1e-7).ln()
+                                + (1.0 - tv) * (1.0 - y).max(1e-7).ln()))
+                                as f64;
+                            (w, tv)
                         };
                         wsum += w as f64;
                         bw += w;
@@ -1991,6 +2043,26 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("soft_margin"), "{e}");
+        assert_eq!(TrainConfig::better().label_smoothing, 0.05);
+        assert_eq!(TrainConfig::round4().label_smoothing, 0.0);
+        let off = TrainConfig::named("no-label-smoothing").unwrap();
+        assert_eq!(
+            TrainConfig {
+                name: "round4".into(),
+                ..off
+            },
+            TrainConfig::round4()
+        );
+        for bad in [
+            "label_smoothing = 0.5",
+            "label_smoothing = -0.1",
+            "label_smoothing = nan",
+            "label_smoothing = 0.1\n[optimizer]\nkind = \"thesis\"\nlr = 0.1\nmomentum = 0.8\ntarget_mse = 0.05\nmax_epochs = 3",
+            "label_smoothing = 0.1\njoint_gestures = true",
+        ] {
+            let e = TrainConfig::from_toml(bad).unwrap_err().to_string();
+            assert!(e.contains("label_smoothing"), "{bad}: {e}");
+        }
         assert_eq!(TrainConfig::better().hard_negative_weight, 1.0);
         let c = TrainConfig::from_toml("hard_negative_weight = 3.0").unwrap();
         assert_eq!(c.hard_negative_weight, 3.0);
@@ -2039,6 +2111,8 @@ mod tests {
                 patience,
                 weight_decay: 0.0,
             },
+            // the toy problems test other things on plain 0 / 1 targets
+            label_smoothing: 0.0,
             ..TrainConfig::better()
         }
     }
@@ -2201,6 +2275,7 @@ mod tests {
                 patience: 10,
                 weight_decay: 0.0,
             },
+            label_smoothing: 0.0,
             ..TrainConfig::better()
         };
         let (n1, c1) = train_one(&s, &s, role, &cfg, 0, "x", None);
@@ -2234,6 +2309,30 @@ mod tests {
             ..cfg.clone()
         };
         assert_eq!(train_one(&s, &s, role, &bad, 0, "x", None).0.p, n1.p);
+        // label smoothing: still learns, and the outputs stay off 0 and 1
+        let ls = TrainConfig {
+            label_smoothing: 0.1,
+            ..cfg.clone()
+        };
+        let (l1, cl) = train_one(&s, &s, role, &ls, 0, "x", None);
+        assert_ne!(l1.p, n1.p);
+        assert!(cl.validation.last().unwrap() < &cl.validation[0]);
+        let ys = |n: &TrainNet| -> Vec<f32> {
+            let mut sc = TrainNet::scratch();
+            (0..s.len()).map(|i| n.forward(s.row(i), &mut sc)).collect()
+        };
+        let (yl, yn) = (ys(&l1), ys(&n1));
+        let acc = (0..s.len())
+            .filter(|&i| (yl[i] > 0.5) == s.target(i, role))
+            .count();
+        assert!(acc > 500, "smoothed accuracy {acc}/600");
+        let extreme = |y: &[f32]| y.iter().filter(|&&v| !(0.02..=0.98).contains(&v)).count();
+        assert!(
+            extreme(&yl) * 10 < extreme(&yn),
+            "outputs beyond 0.02 / 0.98: smoothed {}, plain {}",
+            extreme(&yl),
+            extreme(&yn)
+        );
     }
 
     #[test]
@@ -2268,6 +2367,14 @@ mod tests {
         assert_eq!(c.features, FeatureSet::Full);
         let t = TrainConfig::from_toml("[optimizer]\nkind = \"thesis\"\nlr = 0.1\nmomentum = 0.8\ntarget_mse = 0.05\nmax_epochs = 3\n").unwrap();
         assert!(matches!(t.optimizer, Optimizer::Thesis { .. }));
+        // better's label smoothing does not carry over to plain-label training unless set
+        assert_eq!(t.label_smoothing, 0.0);
+        let j = TrainConfig::from_toml("joint_gestures = true").unwrap();
+        assert_eq!(j.label_smoothing, 0.0);
+        let j = TrainConfig::better()
+            .overlaid("joint_gestures = true")
+            .unwrap();
+        assert_eq!(j.label_smoothing, 0.0);
         assert!(TrainConfig::from_toml("negatives = \"x\"").is_err());
         assert!(TrainConfig::named("nope").is_err());
         // more training copies than GatedWindows holds: refused, naming the field
@@ -2294,10 +2401,19 @@ mod tests {
             r4
         );
         assert_eq!((r4.gate, r4.train_interleave), (fixed_rate(9), 0));
+        let r11 = TrainConfig::named("round11").unwrap();
+        assert_eq!(
+            TrainConfig {
+                name: "round11".into(),
+                ..b.clone()
+            },
+            r11
+        );
         assert_eq!(
             TrainConfig {
                 name: "round4".into(),
-                ..b.clone()
+                label_smoothing: 0.0,
+                ..r11.clone()
             },
             r4
         );
@@ -2323,9 +2439,10 @@ mod tests {
         // training windows at one phase, run time at three: copies start 0, 3, 6 frames in
         assert_eq!((r7.gate.interleave, training_gate(&r7).interleave), (3, 1));
         assert_eq!([0, 1, 2].map(|k| r7.gate.copy_start(k)), [0, 3, 6]);
-        // round 6's il3 TOML is round7
+        // round 6's il3 TOML is round7 (with round 11's label smoothing off: a field a TOML
+        // leaves out takes today's `better`)
         let il3 = TrainConfig::from_toml(
-            "name = \"round7\"\ntrain_interleave = 1\n[gate]\nlower = 0.0\nupper = 3.4028235e38\nidle_frames = 9\nmin_interval_frames = 9\ninterleave = 3\n",
+            "name = \"round7\"\nlabel_smoothing = 0.0\ntrain_interleave = 1\n[gate]\nlower = 0.0\nupper = 3.4028235e38\nidle_frames = 9\nmin_interval_frames = 9\ninterleave = 3\n",
         )
         .unwrap();
         assert_eq!(il3, r7);

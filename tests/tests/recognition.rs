@@ -124,8 +124,20 @@ fn model_round_trip_and_refusals() {
     let o = j.as_object_mut().unwrap();
     o.remove("gesture_refractory_frames");
     o.remove("smoothing");
+    o["config"]["label_smoothing"] = serde_json::json!(0.05);
+    std::fs::write(&mj, j.to_string()).unwrap();
+    assert_eq!(
+        Model::load(&dir).unwrap().manifest.config.label_smoothing,
+        0.05
+    );
+    // a model from before label smoothing was trained on hard targets
+    j.as_object_mut().unwrap()["config"]
+        .as_object_mut()
+        .unwrap()
+        .remove("label_smoothing");
     std::fs::write(&mj, j.to_string()).unwrap();
     let old = Model::load(&dir).unwrap();
+    assert_eq!(old.manifest.config.label_smoothing, 0.0);
     assert_eq!(old.manifest.smoothing, 0.0);
     assert_eq!(
         old.manifest.decider().unwrap().gesture_refractory_frames,
