@@ -204,10 +204,9 @@ pub struct TrainConfig {
     pub joint_gestures: bool,
     /// Label smoothing of the Adam cross-entropy: the hard stroke and rest targets become
     /// `1 − ε` and `ε`, in `[0, 0.5)` (0.05; 0 = off, as before round 11 and in every preset
-    /// but `better` and `round11`). The networks then stop short of 0 and 1, which keeps their
-    /// level less particular to the people they were trained on. Early stopping still uses the
-    /// plain loss. Adam only; a TOML that picks the thesis optimiser or `joint_gestures` and
-    /// does not set it gets 0.
+    /// but `better` and `round11`). The networks then stop short of 0 and 1. Early stopping
+    /// still uses the plain loss. Adam only; a TOML that picks the thesis optimiser or
+    /// `joint_gestures` and does not set it gets 0.
     pub label_smoothing: f32,
 }
 
@@ -467,8 +466,9 @@ impl TrainConfig {
     pub fn from_toml(text: &str) -> Result<Self> {
         let t: toml::Table = toml::from_str(text)?;
         Self::check_fields(&t)?;
-        let mut c: TrainConfig = t.clone().try_into()?;
-        c.plain_labels_unless_set(&t);
+        let set = t.contains_key("label_smoothing");
+        let mut c: TrainConfig = t.try_into()?;
+        c.plain_labels_unless_set(set);
         c.validate()?;
         Ok(c)
     }
@@ -476,9 +476,9 @@ impl TrainConfig {
     /// `label_smoothing` is 0 when a TOML picks the thesis optimiser or `joint_gestures` and
     /// does not set it: those train on plain 0 / 1 labels, so `better`'s default does not
     /// carry over to them (setting it there explicitly is refused by `validate`).
-    fn plain_labels_unless_set(&mut self, t: &toml::Table) {
+    fn plain_labels_unless_set(&mut self, set: bool) {
         let plain = matches!(self.optimizer, Optimizer::Thesis { .. }) || self.joint_gestures;
-        if plain && !t.contains_key("label_smoothing") {
+        if plain && !set {
             self.label_smoothing = 0.0;
         }
     }
@@ -489,7 +489,8 @@ impl TrainConfig {
         let over: toml::Table = toml::from_str(text)?;
         Self::check_fields(&over)?;
         let mut t = toml::Table::try_from(self)?;
-        for (k, v) in over.clone() {
+        let set = over.contains_key("label_smoothing");
+        for (k, v) in over {
             match (t.get_mut(&k), v) {
                 // a partial `[gate]` table changes only the fields it names
                 (Some(toml::Value::Table(base)), toml::Value::Table(part)) if k == "gate" => {
@@ -501,7 +502,7 @@ impl TrainConfig {
             }
         }
         let mut c: TrainConfig = t.try_into()?;
-        c.plain_labels_unless_set(&over);
+        c.plain_labels_unless_set(set);
         c.validate()?;
         Ok(c)
     }
@@ -1235,6 +1236,7 @@ pub fn train_one(
         .sqrt()
         .clamp(1.0, 10.0);
     let hard_w = cfg.hard_negative_weight;
+    let ls = cfg.label_smoothing;
     let mut curve = Curve {
         name: name.to_string(),
         ..Curve::default()
@@ -1327,11 +1329,8 @@ pub fn train_one(
                             } else {
                                 1.0
                             };
-                            let ls = cfg.label_smoothing;
                             let tv = if t { 1.0 - ls } else { ls };
-                            tot += (w * -(tv * y.max(1e-7).ln()
-                                + (1.0 - tv) * (1.0 - y).max(1e-7).ln()))
-                                as f64;
+                            tot += (w * soft_loss(y, tv, w_pos).1) as f64;
                             (w, tv)
                         };
                         wsum += w as f64;
