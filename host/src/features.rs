@@ -19,15 +19,23 @@
 //! | 40 | hand asymmetry: distance between the left hand and the right hand mirrored about the torso's sagittal plane (features 9..15), shoulder widths (0 = both hands in mirror positions) |
 //! | 41 | hand-velocity asymmetry: the same for the velocities 25..31 (0 = moving in mirror image, as in beat both; 0 after a gap) |
 //!
+//! The table gives positions in the frame's shoulder width, the unit a sequence is loaded in.
+//! [`Sequence::in_unit`] turns them into the person's limb lengths ([`PositionUnit`]), which
+//! is what a configuration's `position_unit` asks for and what a model converts to on the way
+//! in.
+//!
 //! Guarantees: a frame without a skeleton, with a degenerate torso, a zero shoulder width or an
 //! arm whose angles are undefined is `None` (a gap, never zeros); every `Some` feature vector is
-//! finite. Everything uses only the current and the previous frame (causal).
+//! finite. Everything is causal: the features use only the current and the previous frame, the
+//! limb lengths every frame so far.
 
 use crate::msrc12::{self, Frame, JOINTS, joint};
 use crate::torso::{Side, arm_in_torso, torso_axes};
 use anyhow::{Context, Result, bail};
 use gesticam_core::kinematics::angles_from_points;
 use gesticam_core::math::Vec3;
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 /// The thesis's pose parameters: 4 angles per arm and the body yaw.
@@ -114,8 +122,10 @@ pub fn mirror_gap(a: &[f32], b: &[f32]) -> f32 {
     libm::sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
 }
 
-/// The static features of one skeleton (see [`STATIC`]), or `None`.
-fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<[f32; STATIC]> {
+/// The static features of one skeleton (see [`STATIC`]), positions in shoulder widths, the
+/// shoulder width (m), the arm length (m) and whether both arms hang straight ([`hanging`]),
+/// or `None`.
+fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<([f32; STATIC], f32, Limbs)> {
     let mut f = [0f32; STATIC];
     let (fwd, lat, up) = torso_axes(s)?;
     for (k, side) in [Side::Left, Side::Right].into_iter().enumerate() {
@@ -163,15 +173,106 @@ fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<[f32; STATIC]> {
         f[20 + 3 * k] = d.dot(left_h);
         f[21 + 3 * k] = d.dot(vert);
     }
-    f.iter().all(|v| v.is_finite()).then_some(f)
+    let (arm_l, arm_l_straight) = limb(s, joint::SHOULDER_L, joint::ELBOW_L, joint::WRIST_L);
+    let (arm_r, arm_r_straight) = limb(s, joint::SHOULDER_R, joint::ELBOW_R, joint::WRIST_R);
+    let (leg_l, leg_l_straight) = limb(s, 12, 13, 14);
+    let (leg_r, leg_r_straight) = limb(s, 16, 17, 18);
+    let limbs = Limbs {
+        arm: 0.5 * (arm_l + arm_r),
+        arms_straight: arm_l_straight && arm_r_straight,
+        leg: 0.5 * (leg_l + leg_r),
+        legs_straight: leg_l_straight && leg_r_straight,
+    };
+    (f.iter().all(|v| v.is_finite()) && limbs.arm.is_finite() && limbs.arm > 1e-3)
+        .then_some((f, sw, limbs))
 }
 
-/// Features of every frame of a skeleton sequence (`None` = gap).
+/// The limb lengths of one skeleton (m, the mean of both sides; upper arm plus forearm, thigh
+/// plus shank) and whether both limbs of a pair hang straight.
+#[derive(Clone, Copy, Debug)]
+struct Limbs {
+    arm: f32,
+    arms_straight: bool,
+    leg: f32,
+    legs_straight: bool,
+}
+
+/// A limb from joint `a` through `b` to `c` (shoulder, elbow, wrist or hip, knee, ankle): its
+/// length, and whether it hangs straight, bent less than 25° at `b` (cos 25° = 0.9063) with
+/// `c` below `b` below `a` (Kinect's `y` is up).
+fn limb(s: &[[f32; 3]; JOINTS], a: usize, b: usize, c: usize) -> (f32, bool) {
+    let (pa, pb, pc) = (p(s, a), p(s, b), p(s, c));
+    let (u, v) = (pb.sub(pa), pc.sub(pb));
+    let cos = u.dot(v) / (u.norm() * v.norm());
+    (
+        u.norm() + v.norm(),
+        cos > 0.906_307_8 && pc.y < pb.y && pb.y < pa.y,
+    )
+}
+
+/// Both arms hang straight (see [`limb`]).
+#[cfg(test)]
+fn hanging(s: &[[f32; 3]; JOINTS]) -> bool {
+    static_features(s).is_some_and(|(_, _, l)| l.arms_straight)
+}
+
+/// A person's limb length so far: the mean over the frames where the limbs hang straight,
+/// before the first such frame the mean over every frame.
+#[derive(Clone, Copy, Debug, Default)]
+struct RunningLength {
+    all: (f64, f64),
+    straight: (f64, f64),
+}
+
+impl RunningLength {
+    /// Adds a frame's measurement (ignored unless a positive finite length) and returns the
+    /// length so far (`None` before any measurement).
+    fn add(&mut self, len: f32, straight: bool) -> Option<f32> {
+        if len.is_finite() && len > 1e-3 {
+            let l = f64::from(len);
+            self.all = (self.all.0 + 1.0, self.all.1 + l);
+            if straight {
+                self.straight = (self.straight.0 + 1.0, self.straight.1 + l);
+            }
+        }
+        let (n, sum) = if self.straight.0 > 0.0 {
+            self.straight
+        } else {
+            self.all
+        };
+        (n > 0.0).then(|| (sum / n) as f32)
+    }
+}
+
+/// Features of every frame of a skeleton sequence (`None` = gap), positions in shoulder widths.
 pub fn sequence_features(frames: &[Frame]) -> Vec<Option<[f32; FULL]>> {
+    skeleton_features(frames).0
+}
+
+/// Features of every frame of a skeleton sequence (`None` = gap), positions in shoulder
+/// widths, and per frame the factors that turn those positions into limb lengths (see
+/// [`PositionUnit`]; `[1, 1]` at a gap): the frame's shoulder width over the person's arm
+/// length so far, and over their leg length so far (NaN before any leg was measured). A
+/// limb length (upper arm plus forearm, or thigh plus shank, the mean of both sides) is
+/// measured where the Kinect skeleton measures it best, on the frames so far where both limbs
+/// hang straight (bent less than 25°, each joint below the one before); before the first such
+/// frame it is the mean over every frame so far. Raised or forward arms are foreshortened in
+/// the skeleton, so a mean over every frame would depend on the gesture being made
+/// (BENCHMARKS.md, round 12). Causal: frame `t` uses frames `≤ t`.
+pub fn skeleton_features(frames: &[Frame]) -> (Vec<Option<[f32; FULL]>>, Vec<[f32; 2]>) {
     let mut out = Vec::with_capacity(frames.len());
+    let mut scale = Vec::with_capacity(frames.len());
     let mut prev: Option<[f32; STATIC]> = None;
+    let (mut arm, mut leg) = (RunningLength::default(), RunningLength::default());
     for fr in frames {
         let cur = fr.skeleton.as_ref().and_then(static_features);
+        scale.push(cur.map_or([1.0; 2], |(_, sw, l)| {
+            [
+                arm.add(l.arm, l.arms_straight).map_or(f32::NAN, |u| sw / u),
+                leg.add(l.leg, l.legs_straight).map_or(f32::NAN, |u| sw / u),
+            ]
+        }));
+        let cur = cur.map(|c| c.0);
         out.push(cur.map(|c| {
             let mut f = [0f32; FULL];
             f[..25].copy_from_slice(&c[..25]);
@@ -187,7 +288,50 @@ pub fn sequence_features(frames: &[Frame]) -> Vec<Option<[f32; FULL]>> {
         }));
         prev = cur;
     }
-    out
+    (out, scale)
+}
+
+/// The unit of the position features. The arm features are the hands and elbows relative to
+/// the shoulder centre, their velocities, the hands' distances from the head and from each
+/// other, and the hand asymmetries (features 9..15 and 25..42); the leg features are the hip
+/// height and the ankles relative to the hip centre (18..25).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PositionUnit {
+    /// Everything in the frame's own shoulder width (rounds 1–11).
+    #[default]
+    ShoulderWidth,
+    /// The arm features in the person's arm length, measured causally on the frames where the
+    /// arms hang straight (see [`skeleton_features`]), so that an outstretched arm is about 1
+    /// for everyone; the leg features in the frame's shoulder width. Person to person, arm
+    /// length over shoulder width ranges from 1.31 to 1.57 on MSRC-12 p01–p10.
+    ArmLength,
+    /// The arm features in the person's arm length and the leg features in their leg length,
+    /// both measured on straight limbs: a standing hip height is about 1 for everyone.
+    BodyLengths,
+}
+
+impl PositionUnit {
+    /// Every unit.
+    pub const ALL: [PositionUnit; 3] = [
+        PositionUnit::ShoulderWidth,
+        PositionUnit::ArmLength,
+        PositionUnit::BodyLengths,
+    ];
+
+    /// The name in configurations and recordings.
+    pub fn name(self) -> &'static str {
+        match self {
+            PositionUnit::ShoulderWidth => "shoulder-width",
+            PositionUnit::ArmLength => "arm-length",
+            PositionUnit::BodyLengths => "body-lengths",
+        }
+    }
+
+    /// Parses [`PositionUnit::name`].
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|u| u.name() == s)
+    }
 }
 
 /// Sets the asymmetry features 40 (hands) and 41 (hand velocities) from features 9..15 and
@@ -243,6 +387,69 @@ pub struct Sequence {
     pub frames: Vec<Option<[f32; FULL]>>,
     /// Action points.
     pub tags: Vec<TagFrame>,
+    /// The unit of the position features in `frames`.
+    pub unit: PositionUnit,
+    /// Per frame, the factors from shoulder widths to arm lengths and to leg lengths (see
+    /// [`skeleton_features`]); empty when not known (recordings, resampled copies).
+    pub body_scale: Vec<[f32; 2]>,
+}
+
+impl Sequence {
+    /// The sequence with its position features in `unit`: borrowed when they already are,
+    /// converted from shoulder widths with [`Sequence::body_scale`] otherwise (velocities and
+    /// asymmetries recomputed from the converted positions, exactly as [`skeleton_features`]
+    /// computes them; a frame before any leg was measured becomes a gap in leg lengths).
+    /// Limb lengths cannot be turned back into shoulder widths, and a sequence without
+    /// `body_scale` cannot be converted: both are errors naming the sequence.
+    pub fn in_unit(&self, unit: PositionUnit) -> Result<Cow<'_, Sequence>> {
+        if self.unit == unit {
+            return Ok(Cow::Borrowed(self));
+        }
+        if self.unit != PositionUnit::ShoulderWidth || self.body_scale.len() != self.frames.len() {
+            bail!(
+                "{}: position features in {}, needed in {}; {}",
+                self.name,
+                self.unit.name(),
+                unit.name(),
+                if self.unit == PositionUnit::ShoulderWidth {
+                    "only skeletons carry the limb lengths (export the recording again with `--unit`)"
+                } else {
+                    "limb lengths cannot be turned back into shoulder widths"
+                }
+            );
+        }
+        let legs = unit == PositionUnit::BodyLengths;
+        let mut frames = self.frames.clone();
+        let mut prev: Option<[f32; FULL]> = None;
+        for (f, &[arm, leg]) in frames.iter_mut().zip(&self.body_scale) {
+            if legs && leg.is_nan() {
+                *f = None;
+            }
+            if let Some(f) = f.as_mut() {
+                for k in (9..15).chain(31..40) {
+                    f[k] *= arm;
+                }
+                if legs {
+                    for v in &mut f[18..25] {
+                        *v *= leg;
+                    }
+                }
+                for k in 0..6 {
+                    f[25 + k] = prev.map_or(0.0, |p| f[9 + k] - p[9 + k]);
+                }
+                set_asymmetry(f);
+            }
+            prev = *f;
+        }
+        Ok(Cow::Owned(Sequence {
+            name: self.name.clone(),
+            subject: self.subject,
+            frames,
+            tags: self.tags.clone(),
+            unit,
+            body_scale: Vec::new(),
+        }))
+    }
 }
 
 /// The subject number of an MSRC-12 file name `..._pNN.csv[.gz]`.
@@ -284,6 +491,7 @@ pub fn parse_subjects(s: &str) -> Result<Vec<u32>> {
 /// Loads one MSRC-12 sequence (skeleton file and its tagstream).
 pub fn load_msrc12_sequence(csv: &Path, tags: Option<&Path>) -> Result<Sequence> {
     let frames = msrc12::load_csv(csv)?;
+    let (features, body_scale) = skeleton_features(&frames);
     let mut tf = Vec::new();
     if let Some(t) = tags {
         for tag in msrc12::load_tagstream(t)? {
@@ -305,8 +513,10 @@ pub fn load_msrc12_sequence(csv: &Path, tags: Option<&Path>) -> Result<Sequence>
     Ok(Sequence {
         name,
         subject: subject_of(csv).with_context(|| format!("{}: no _pNN subject", csv.display()))?,
-        frames: sequence_features(&frames),
+        frames: features,
         tags: tf,
+        unit: PositionUnit::ShoulderWidth,
+        body_scale,
     })
 }
 
@@ -454,6 +664,131 @@ mod tests {
             mirrored[1].unwrap()[41] > 0.01,
             "the hands move differently"
         );
+    }
+
+    #[test]
+    fn arm_length_unit_is_measured_on_hanging_arms_and_converts_exactly() {
+        // standing(): shoulder width 0.4 m, both arms hang straight, each arm
+        // |(0.05, 0.25, 0.05)| + |(0.01, 0.2, 0.05)| m long
+        let arm = (0.05f32 * 0.05 + 0.25 * 0.25 + 0.05 * 0.05).sqrt()
+            + (0.01f32 * 0.01 + 0.2 * 0.2 + 0.05 * 0.05).sqrt();
+        let still = standing();
+        assert!(hanging(&still));
+        // arms raised forward and foreshortened, as Kinect sees a push: not hanging, shorter
+        let mut raised = still;
+        for (sh, el, wr, ha) in [(4, 5, 6, 7), (8, 9, 10, 11)] {
+            let s = raised[sh];
+            raised[el] = [s[0], s[1], s[2] - 0.2];
+            raised[wr] = [s[0], s[1], s[2] - 0.38];
+            raised[ha] = [s[0], s[1], s[2] - 0.42];
+        }
+        assert!(!hanging(&raised));
+        let seq = |poses: &[Option<[[f32; 3]; JOINTS]>]| -> Vec<Frame> {
+            poses
+                .iter()
+                .enumerate()
+                .map(|(t, s)| Frame {
+                    time: t as u64,
+                    skeleton: *s,
+                })
+                .collect()
+        };
+        let frames = seq(&[Some(still), Some(raised), None, Some(raised), Some(still)]);
+        let (f, scale) = skeleton_features(&frames);
+        assert_eq!(scale.len(), 5);
+        // the unit comes from the hanging frames only: the raised ones do not shrink it
+        // standing(): each leg 0.45 + 0.45 m, straight
+        let leg = 0.9f32;
+        for t in [0, 1, 3, 4] {
+            assert!(
+                (scale[t][0] - 0.4 / arm).abs() < 1e-5,
+                "frame {t}: {:?}",
+                scale[t]
+            );
+            assert!(
+                (scale[t][1] - 0.4 / leg).abs() < 1e-5,
+                "frame {t}: {:?}",
+                scale[t]
+            );
+        }
+        assert_eq!(scale[2], [1.0; 2], "a gap");
+        // before any hanging frame: the mean over every frame so far
+        let (_, early) = skeleton_features(&seq(&[Some(raised), Some(still)]));
+        assert!((early[0][0] - 0.4 / 0.38).abs() < 1e-4, "{:?}", early[0]);
+        assert!((early[1][0] - 0.4 / arm).abs() < 1e-5, "{:?}", early[1]);
+        // no leg measured yet (legs missing): NaN, and a gap in body lengths
+        let mut legless = still;
+        for j in [12, 13, 14, 16, 17, 18] {
+            legless[j] = still[joint::HIP_CENTER];
+        }
+        let (_, ls) = skeleton_features(&seq(&[Some(legless), Some(still)]));
+        assert!(
+            ls[0][1].is_nan() && (ls[1][1] - 0.4 / leg).abs() < 1e-5,
+            "{ls:?}"
+        );
+
+        let s = Sequence {
+            name: "p".into(),
+            subject: 1,
+            frames: f.clone(),
+            tags: Vec::new(),
+            unit: PositionUnit::ShoulderWidth,
+            body_scale: scale.clone(),
+        };
+        assert!(matches!(
+            s.in_unit(PositionUnit::ShoulderWidth).unwrap(),
+            Cow::Borrowed(_)
+        ));
+        let a = s.in_unit(PositionUnit::ArmLength).unwrap().into_owned();
+        assert_eq!(a.unit, PositionUnit::ArmLength);
+        assert!(a.frames[2].is_none(), "a gap stays a gap");
+        for t in [0, 1, 3, 4] {
+            let (sw, al) = (f[t].unwrap(), a.frames[t].unwrap());
+            // angles, yaw, torso, legs: unchanged
+            assert_eq!(sw[..9], al[..9]);
+            assert_eq!(sw[15..25], al[15..25]);
+            for k in (9..15).chain(31..40) {
+                assert_eq!(al[k], sw[k] * scale[t][0], "frame {t} feature {k}");
+            }
+        }
+        // in body lengths the legs change too: the standing hip height is the leg length
+        let b = s.in_unit(PositionUnit::BodyLengths).unwrap().into_owned();
+        let (sw0, b0) = (f[0].unwrap(), b.frames[0].unwrap());
+        assert_eq!(b0[9..15], a.frames[0].unwrap()[9..15]);
+        for k in 18..25 {
+            assert_eq!(b0[k], sw0[k] * scale[0][1], "feature {k}");
+        }
+        assert!((b0[18] - 0.9 / leg).abs() < 1e-4, "hip height {}", b0[18]);
+        // the lowered hand: 0.5 m below the shoulder centre, in arm lengths
+        assert!((a.frames[0].unwrap()[11] + 0.5 / arm).abs() < 1e-4);
+        // velocities from the converted hands, 0 after the gap
+        let v = |t: usize, k: usize| a.frames[t].unwrap()[k];
+        assert_eq!(v(1, 25 + 2), v(1, 9 + 2) - v(0, 9 + 2));
+        assert_eq!(v(3, 25 + 2), 0.0);
+        assert_eq!(v(4, 28), v(4, 12) - v(3, 12));
+        assert!(v(4, 28).abs() > 0.1, "the right hand came down");
+        // an arm-length sequence cannot go back, a recording without scale cannot convert
+        let e = a
+            .in_unit(PositionUnit::ShoulderWidth)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("p:") && e.contains("cannot be turned back"),
+            "{e}"
+        );
+        let rec = Sequence {
+            body_scale: Vec::new(),
+            ..s.clone()
+        };
+        let e = rec
+            .in_unit(PositionUnit::ArmLength)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("shoulder-width") && e.contains("--unit"), "{e}");
+        for u in PositionUnit::ALL {
+            assert_eq!(PositionUnit::from_name(u.name()), Some(u));
+        }
+        assert_eq!(PositionUnit::from_name("metres"), None);
     }
 
     #[test]

@@ -9,7 +9,7 @@
 //! each blob's shape, naming the file in every error.
 
 use crate::eval::{Counts, match_events, present_macro_f1};
-use crate::features::{FULL, GESTURES, Sequence, THESIS};
+use crate::features::{FULL, GESTURES, PositionUnit, Sequence, THESIS};
 use crate::train::{
     Curve, FeatureSet, H1, H2, I_FULL, I_THESIS, Samples, TrainConfig, WINDOW, augment,
     default_rules, fit_norm, project, role_name, train_all, training_gate, windows,
@@ -22,6 +22,7 @@ use gesticam_core::gestures::{
 use gesticam_core::mlp::fixed::{MlpQ15, quantize};
 use gesticam_core::mlp::{Mean, Mlp, Network, blob};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::path::Path;
 use std::time::Instant;
 
@@ -271,6 +272,22 @@ impl Model {
         Ok(self.run_with(seq, fixed, d, true)?.1)
     }
 
+    /// `seq` with its position features in the unit the model was trained on (borrowed when
+    /// they already are; thesis-feature models have no position features and take any).
+    pub fn prepare<'a>(&self, seq: &'a Sequence) -> Result<Cow<'a, Sequence>> {
+        match self.nets {
+            Nets::Thesis(_) => Ok(Cow::Borrowed(seq)),
+            Nets::Full(_) => seq.in_unit(self.manifest.config.position_unit),
+        }
+    }
+
+    /// [`Model::prepare`] for every sequence, owned.
+    pub fn prepare_all(&self, seqs: Vec<Sequence>) -> Result<Vec<Sequence>> {
+        seqs.into_iter()
+            .map(|s| Ok(self.prepare(&s)?.into_owned()))
+            .collect()
+    }
+
     fn run_with(
         &self,
         seq: &Sequence,
@@ -278,6 +295,7 @@ impl Model {
         d: DeciderConfig<GESTURES>,
         keep: bool,
     ) -> Result<(Vec<(usize, u8)>, FrameScores)> {
+        let seq = &*self.prepare(seq)?;
         let m = &self.manifest;
         match (&self.nets, fixed) {
             (Nets::Thesis(n), false) => run_generic::<THESIS, I_THESIS, _>(m, &n.f32, seq, d, keep),
@@ -292,6 +310,8 @@ impl Model {
         let mut c = Counts::default();
         let (mut ns, mut frames) = (0u128, 0usize);
         for s in seqs {
+            // the features in the model's unit first: feature making is not the recogniser
+            let s = &*self.prepare(s)?;
             let t0 = Instant::now();
             let ev = self.run(s, fixed)?;
             ns += t0.elapsed().as_nanos();
@@ -366,6 +386,8 @@ impl Model {
         // were trained without them.
         if let Some(c) = raw.get_mut("config").and_then(|c| c.as_object_mut()) {
             c.entry("label_smoothing").or_insert(serde_json::json!(0.0));
+            c.entry("position_unit")
+                .or_insert(serde_json::json!(PositionUnit::ShoulderWidth.name()));
         }
         let m: Manifest = serde_json::from_value(raw)
             .with_context(|| format!("{}: not a model manifest", p.display()))?;
@@ -568,6 +590,15 @@ fn val_f1(cache: &[(FrameScores, &Sequence)], d: DeciderConfig<GESTURES>) -> f64
 /// (when `val` is empty, selection uses `fit`).
 pub fn fit(fit: &[Sequence], val: &[Sequence], cfg: &TrainConfig, progress: bool) -> Result<Model> {
     cfg.validate()?;
+    let in_unit = |seqs: &[Sequence]| -> Result<Vec<Sequence>> {
+        seqs.iter()
+            .map(|s| match cfg.features {
+                FeatureSet::Thesis => Ok(s.clone()),
+                FeatureSet::Full => Ok(s.in_unit(cfg.position_unit)?.into_owned()),
+            })
+            .collect()
+    };
+    let (fit, val) = (&in_unit(fit)?[..], &in_unit(val)?[..]);
     let (manifest, nets, curves) = match cfg.features {
         FeatureSet::Thesis => {
             let (m, n, c) = fit_generic::<THESIS, I_THESIS>(fit, val, cfg, progress)?;

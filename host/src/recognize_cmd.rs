@@ -2,7 +2,9 @@
 //! `export-recording`. Each takes a folder of MSRC-12 sequences or of `.gcrec` recordings.
 
 use crate::eval::{Counts, Scores, report, scores};
-use crate::features::{self, FULL, GESTURES, Sequence, THESIS, load_dir, parse_subjects};
+use crate::features::{
+    self, FULL, GESTURES, PositionUnit, Sequence, THESIS, load_dir, parse_subjects,
+};
 use crate::model::{Model, Nets, train_on};
 use crate::train::{I_FULL, I_THESIS, TrainConfig};
 use anyhow::{Context, Result, bail};
@@ -175,6 +177,10 @@ pub struct ExportArgs {
     /// Features per frame: 9 (thesis) or 42 (all).
     #[arg(long, default_value_t = FULL)]
     pub features: usize,
+    /// Unit of the position features with 42: `shoulder-width`, `arm-length` or
+    /// `body-lengths` (default: the unit `better` trains on).
+    #[arg(long)]
+    pub unit: Option<String>,
     /// Output folder of `.gcrec` files.
     #[arg(long)]
     pub out: PathBuf,
@@ -555,7 +561,7 @@ fn windows_of<const F: usize, const I: usize>(
 pub fn bench(a: &BenchArgs) -> Result<()> {
     let model = Model::load(&a.model)?;
     let subjects = parse_subjects(&a.subjects)?;
-    let seqs = load(&a.msrc12, &subjects)?;
+    let seqs = model.prepare_all(load(&a.msrc12, &subjects)?)?;
     let (f, q, n) = match &model.nets {
         Nets::Thesis(s) => {
             let w = windows_of::<THESIS, I_THESIS>(&model, &seqs)?;
@@ -608,8 +614,17 @@ pub fn export(a: &ExportArgs) -> Result<()> {
     if a.features != THESIS && a.features != FULL {
         bail!("--features must be {THESIS} or {FULL}");
     }
+    let unit = match &a.unit {
+        None => TrainConfig::better().position_unit,
+        Some(u) => PositionUnit::from_name(u).with_context(|| {
+            format!("--unit {u:?}: expected shoulder-width, arm-length or body-lengths")
+        })?,
+    };
     let subjects = parse_subjects(&a.subjects)?;
-    let seqs = features::load_msrc12(&a.msrc12, &subjects)?;
+    let seqs = features::load_msrc12(&a.msrc12, &subjects)?
+        .iter()
+        .map(|s| Ok(s.in_unit(unit)?.into_owned()))
+        .collect::<Result<Vec<_>>>()?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     for s in &seqs {
         let p = a
@@ -619,9 +634,14 @@ pub fn export(a: &ExportArgs) -> Result<()> {
             .with_context(|| format!("writing {}", p.display()))?;
     }
     println!(
-        "wrote {} recordings ({} features, {GESTURES} gestures) to {}",
+        "wrote {} recordings ({} features{}, {GESTURES} gestures) to {}",
         seqs.len(),
         a.features,
+        if a.features == FULL {
+            format!(", positions in {}", unit.name())
+        } else {
+            String::new()
+        },
         a.out.display()
     );
     Ok(())
@@ -685,7 +705,7 @@ pub fn trained_vectors(a: &TrainedVectorsArgs) -> Result<()> {
         );
     }
     let subjects = parse_subjects(&a.subjects)?;
-    let mut seqs = load(&a.msrc12, &subjects)?;
+    let mut seqs = model.prepare_all(load(&a.msrc12, &subjects)?)?;
     seqs.truncate(a.sequences);
     let m = &model.manifest;
     let settings = recog::RecogSettings {

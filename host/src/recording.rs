@@ -5,6 +5,9 @@
 //! gesticam-recording 1
 //! subject 11
 //! features 9              # 9 (the thesis's pose parameters) or 42 (all, see features.rs)
+//! unit arm-length         # optional: the unit of the position features, shoulder-width (the
+//!                         # default, what files without the line hold), arm-length or
+//!                         # body-lengths (see features::PositionUnit)
 //! f 0.12 -0.3 ... 0.0     # one frame: exactly `features` numbers
 //! f -                     # a frame without a pose (a gap)
 //! tag 57 G3               # action point of gesture G3 at frame 57 (0-based)
@@ -15,7 +18,7 @@
 //! recogniser treats a NaN pose as a gap, so only a thesis-feature model can use it); a tag
 //! outside the recorded frames is an error.
 
-use crate::features::{FULL, GESTURES, Sequence, THESIS, TagFrame};
+use crate::features::{FULL, GESTURES, PositionUnit, Sequence, THESIS, TagFrame};
 use anyhow::{Context, Result, anyhow, bail};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -35,6 +38,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Sequence> {
         None => bail!("{}: empty file, expected {HEADER:?}", path.display()),
     }
     let (mut subject, mut nfeat) = (None, None);
+    let mut unit = PositionUnit::ShoulderWidth;
     let mut frames: Vec<Option<[f32; FULL]>> = Vec::new();
     let mut tags = Vec::new();
     for (i, raw) in lines {
@@ -63,6 +67,15 @@ pub fn parse(text: &str, path: &Path) -> Result<Sequence> {
                     return Err(err(i, format!("features {n}, expected {THESIS} or {FULL}")));
                 }
                 nfeat = Some(n);
+            }
+            "unit" => {
+                let v = it.next().unwrap_or("");
+                unit = PositionUnit::from_name(v).ok_or_else(|| {
+                    err(
+                        i,
+                        format!("unit {v:?}, expected shoulder-width, arm-length or body-lengths"),
+                    )
+                })?;
             }
             "f" => {
                 let n = nfeat.ok_or_else(|| err(i, "frame before the features line".into()))?;
@@ -124,12 +137,18 @@ pub fn parse(text: &str, path: &Path) -> Result<Sequence> {
         subject: subject.ok_or_else(|| anyhow!("{}: no subject line", path.display()))?,
         frames,
         tags: tags.into_iter().map(|(_, t)| t).collect(),
+        unit,
+        body_scale: Vec::new(),
     })
 }
 
-/// Writes a sequence as a recording with `features` (9 or 42) numbers per frame.
+/// Writes a sequence as a recording with `features` (9 or 42) numbers per frame (and, with
+/// 42, the `unit` of its positions).
 pub fn to_text(seq: &Sequence, features: usize) -> String {
     let mut s = format!("{HEADER}\nsubject {}\nfeatures {features}\n", seq.subject);
+    if features == FULL {
+        let _ = writeln!(s, "unit {}", seq.unit.name());
+    }
     for f in &seq.frames {
         match f {
             None => s.push_str("f -\n"),
@@ -208,6 +227,26 @@ mod tests {
         .unwrap_err();
         assert!(e.to_string().starts_with("t.gcrec:4:"), "{e}");
         assert!(e.to_string().contains("truncated"), "{e}");
+        // the unit of the positions: shoulder widths unless the file says otherwise
+        assert_eq!(s.unit, PositionUnit::ShoulderWidth);
+        let full = format!(
+            "gesticam-recording 1\nsubject 2\nfeatures 42\nunit arm-length\nf{}\n",
+            " 0.5".repeat(FULL)
+        );
+        let a = parse(&full, Path::new("u.gcrec")).unwrap();
+        assert_eq!(a.unit, PositionUnit::ArmLength);
+        assert!(to_text(&a, FULL).contains("\nunit arm-length\n"));
+        assert_eq!(
+            parse(&to_text(&a, FULL), Path::new("v.gcrec"))
+                .unwrap()
+                .unit,
+            a.unit
+        );
+        let e = parse(&full.replace("arm-length", "cubits"), Path::new("w.gcrec")).unwrap_err();
+        assert!(
+            e.to_string().starts_with("w.gcrec:4:") && e.to_string().contains("cubits"),
+            "{e}"
+        );
         let e = parse("f 1\n", Path::new("h.gcrec")).unwrap_err();
         assert!(e.to_string().contains("header"), "{e}");
         let e = parse(

@@ -8,7 +8,7 @@
 //! makes them at run time; the test subjects of a cross-validation fold are never seen (neither
 //! for training, early stopping, nor threshold selection).
 
-use crate::features::{FULL, GESTURES, Sequence, THESIS};
+use crate::features::{FULL, GESTURES, PositionUnit, Sequence, THESIS};
 use anyhow::{Result, bail};
 use gesticam_core::gate::GateConfig;
 use gesticam_core::gestures::{GatedWindows, HandRule, PoseNorm, Role};
@@ -208,6 +208,14 @@ pub struct TrainConfig {
     /// still uses the plain loss. Adam only; a TOML that picks the thesis optimiser or
     /// `joint_gestures` and does not set it gets 0.
     pub label_smoothing: f32,
+    /// The unit of the position features (`body-lengths`, the default: the arm features in the
+    /// person's arm length and the leg features in their leg length, each measured causally
+    /// where the limbs hang straight; `arm-length`: only the arm features so; `shoulder-width`:
+    /// everything in the frame's shoulder width, as in every preset before round 12; see
+    /// [`PositionUnit`]). Only the all-feature set has position features. Sequences are
+    /// converted on the way in (training, and every run of the model); a recording in
+    /// shoulder widths carries no limb lengths, cannot be converted and is refused by name.
+    pub position_unit: PositionUnit,
 }
 
 impl Default for TrainConfig {
@@ -217,14 +225,28 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The better configuration: [`TrainConfig::round11`] (issue 5, eleventh round;
-    /// BENCHMARKS.md round 11), round 4's with label smoothing. Round 7 had adopted
-    /// [`TrainConfig::round7`], but its evidence came from gate copies that ran in step (every
+    /// The better configuration: [`TrainConfig::round12`] (issue 5, twelfth round;
+    /// BENCHMARKS.md round 12), round 11's with positions in the person's limb lengths. Round
+    /// 7 had adopted [`TrainConfig::round7`], but its evidence came from gate copies that ran in step (every
     /// MSRC-12 recording begins with gap frames); once the copies were fixed, scoring every 3rd
     /// frame no longer beat round 4 in the paired test.
     pub fn better() -> Self {
         TrainConfig {
             name: "better".into(),
+            ..TrainConfig::round12()
+        }
+    }
+
+    /// `better` of the twelfth round: [`TrainConfig::round11`] with the position features in
+    /// the person's limb lengths instead of the frame's shoulder width (`position_unit =
+    /// "body-lengths"`: the arms in arm lengths, the legs in leg lengths). It failed round 12's
+    /// paired test on the inner folds' seeds 5–9 on arms-only (+0.009, 1.6 SE), passed the
+    /// confirmation on fresh seeds 10–14 (+0.014 macro-F1, +0.012 arms-only, each more than
+    /// 4 SE) and the outer CV's veto (BENCHMARKS.md round 12).
+    pub fn round12() -> Self {
+        TrainConfig {
+            name: "round12".into(),
+            position_unit: PositionUnit::BodyLengths,
             ..TrainConfig::round11()
         }
     }
@@ -343,6 +365,7 @@ impl TrainConfig {
             hard_negative_weight: 1.0,
             joint_gestures: false,
             label_smoothing: 0.0,
+            position_unit: PositionUnit::ShoulderWidth,
         }
     }
 
@@ -380,9 +403,10 @@ impl TrainConfig {
         }
     }
 
-    /// A named built-in configuration: `better`, `round2`, `round3`, `round4`, `round7` and
-    /// `round11` (the second to fourth, the seventh and the eleventh rounds' `better`; `better`
-    /// is `round11`, which is `round4` with label smoothing; `round7` is `round4` scored every
+    /// A named built-in configuration: `better`, `round2`, `round3`, `round4`, `round7`,
+    /// `round11` and `round12` (the second to fourth, the seventh, the eleventh and the twelfth
+    /// rounds' `better`; `better` is `round12`, which is `round11` with positions in limb
+    /// lengths; `round11` is `round4` with label smoothing; `round7` is `round4` scored every
     /// 3rd frame), `warp` (`round4` with time-warped copies, see [`TrainConfig::warp`]),
     /// `thesis`, `previous` (see [`TrainConfig::previous`]), `stride` (`round2` scored every
     /// 6th frame only, trained on those windows), or an ablation of `better`: `no-features`
@@ -390,8 +414,9 @@ impl TrainConfig {
     /// `no-phase` (no preparation/retraction networks), `stride-ensemble3` (windows 6 frames
     /// apart instead of 9), `no-ensemble` (one network set on 20,000 negatives), `no-refit`
     /// (networks from the fitting subjects only), `no-smoothing` (no score smoothing, no
-    /// per-gesture refractory periods), `no-label-smoothing` (hard 0 / 1 targets, i.e.
-    /// `round4`); `thesis-unbalanced` (the thesis without balancing).
+    /// per-gesture refractory periods), `no-label-smoothing` (hard 0 / 1 targets),
+    /// `shoulder-width-units` (positions in the frame's shoulder width, i.e. `round11`);
+    /// `thesis-unbalanced` (the thesis without balancing).
     pub fn named(name: &str) -> Result<Self> {
         let b = TrainConfig::better();
         Ok(match name {
@@ -422,6 +447,12 @@ impl TrainConfig {
             "round4" => TrainConfig::round4(),
             "round7" => TrainConfig::round7(),
             "round11" => TrainConfig::round11(),
+            "round12" => TrainConfig::round12(),
+            "shoulder-width-units" => TrainConfig {
+                name: name.into(),
+                position_unit: PositionUnit::ShoulderWidth,
+                ..b
+            },
             "no-label-smoothing" => TrainConfig {
                 name: name.into(),
                 label_smoothing: 0.0,
@@ -457,7 +488,7 @@ impl TrainConfig {
             },
             "previous" => TrainConfig::previous(),
             other => bail!(
-                "unknown configuration {other:?} (better, round2, round3, round4, round7, round11, warp, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing, no-label-smoothing)"
+                "unknown configuration {other:?} (better, round2, round3, round4, round7, round11, round12, warp, thesis, thesis-unbalanced, previous, no-features, with-gate, no-phase, stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing, no-label-smoothing, shoulder-width-units)"
             ),
         })
     }
@@ -707,6 +738,8 @@ pub fn time_warp(seq: &Sequence, speed: f32) -> Sequence {
         subject: seq.subject,
         frames,
         tags,
+        unit: seq.unit,
+        body_scale: Vec::new(),
     }
 }
 
@@ -722,6 +755,9 @@ pub fn mirror(seq: &Sequence) -> Sequence {
             .map(|f| f.as_ref().map(crate::features::mirror_features))
             .collect(),
         tags: seq.tags.clone(),
+        // mirroring commutes with the change of unit (both are linear in the positions)
+        unit: seq.unit,
+        body_scale: seq.body_scale.clone(),
     }
 }
 
@@ -1705,6 +1741,8 @@ mod tests {
                 frame: 30,
                 gesture: 2,
             }],
+            unit: PositionUnit::ArmLength,
+            body_scale: Vec::new(),
         }
     }
 
@@ -2048,10 +2086,42 @@ mod tests {
         assert_eq!(
             TrainConfig {
                 name: "round4".into(),
+                position_unit: PositionUnit::ShoulderWidth,
                 ..off
             },
             TrainConfig::round4()
         );
+        // round 12: positions in limb lengths; the ablation is round 11
+        assert_eq!(
+            TrainConfig::better().position_unit,
+            PositionUnit::BodyLengths
+        );
+        assert_eq!(
+            TrainConfig::round11().position_unit,
+            PositionUnit::ShoulderWidth
+        );
+        assert_eq!(
+            TrainConfig {
+                name: "round11".into(),
+                ..TrainConfig::named("shoulder-width-units").unwrap()
+            },
+            TrainConfig::round11()
+        );
+        assert_eq!(
+            TrainConfig::from_toml("position_unit = \"shoulder-width\"")
+                .unwrap()
+                .position_unit,
+            PositionUnit::ShoulderWidth
+        );
+        assert_eq!(
+            TrainConfig::from_toml("seed = 6").unwrap().position_unit,
+            PositionUnit::BodyLengths
+        );
+        let e = format!(
+            "{:#}",
+            TrainConfig::from_toml("position_unit = \"metres\"").unwrap_err()
+        );
+        assert!(e.contains("metres") && e.contains("arm-length"), "{e}");
         for bad in [
             "label_smoothing = 0.5",
             "label_smoothing = -0.1",
@@ -2401,10 +2471,19 @@ mod tests {
         );
         assert_eq!((r4.gate, r4.train_interleave), (fixed_rate(9), 0));
         let r11 = TrainConfig::named("round11").unwrap();
+        let r12 = TrainConfig::named("round12").unwrap();
+        assert_eq!(
+            TrainConfig {
+                name: "round12".into(),
+                ..b.clone()
+            },
+            r12
+        );
         assert_eq!(
             TrainConfig {
                 name: "round11".into(),
-                ..b.clone()
+                position_unit: PositionUnit::ShoulderWidth,
+                ..r12
             },
             r11
         );
@@ -2438,10 +2517,10 @@ mod tests {
         // training windows at one phase, run time at three: copies start 0, 3, 6 frames in
         assert_eq!((r7.gate.interleave, training_gate(&r7).interleave), (3, 1));
         assert_eq!([0, 1, 2].map(|k| r7.gate.copy_start(k)), [0, 3, 6]);
-        // round 6's il3 TOML is round7 (with round 11's label smoothing off: a field a TOML
-        // leaves out takes today's `better`)
+        // round 6's il3 TOML is round7 (with round 11's label smoothing off and round 12's
+        // positions in shoulder widths: a field a TOML leaves out takes today's `better`)
         let il3 = TrainConfig::from_toml(
-            "name = \"round7\"\nlabel_smoothing = 0.0\ntrain_interleave = 1\n[gate]\nlower = 0.0\nupper = 3.4028235e38\nidle_frames = 9\nmin_interval_frames = 9\ninterleave = 3\n",
+            "name = \"round7\"\nlabel_smoothing = 0.0\nposition_unit = \"shoulder-width\"\ntrain_interleave = 1\n[gate]\nlower = 0.0\nupper = 3.4028235e38\nidle_frames = 9\nmin_interval_frames = 9\ninterleave = 3\n",
         )
         .unwrap();
         assert_eq!(il3, r7);

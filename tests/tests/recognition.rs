@@ -3,7 +3,7 @@
 //! small model trained on four subjects recognises a fifth, unseen one.
 
 use gesticam_core::gestures::{Hand, Role};
-use gesticam_host::features::{self, FULL, Sequence, TagFrame};
+use gesticam_host::features::{self, FULL, PositionUnit, Sequence, TagFrame};
 use gesticam_host::model::{self, Model};
 use gesticam_host::train::{Optimizer, TrainConfig};
 use std::path::PathBuf;
@@ -46,6 +46,10 @@ fn synthetic(subject: u32, g: u8, frames: usize) -> Sequence {
         subject,
         frames: f,
         tags,
+        // synthetic positions in "shoulder widths", and limb lengths of one such unit (so
+        // every position unit gives the same positions)
+        unit: PositionUnit::ShoulderWidth,
+        body_scale: vec![[1.0; 2]; frames],
     }
 }
 
@@ -135,9 +139,33 @@ fn model_round_trip_and_refusals() {
         .as_object_mut()
         .unwrap()
         .remove("label_smoothing");
+    // and, from before round 12, on positions in shoulder widths
+    j.as_object_mut().unwrap()["config"]
+        .as_object_mut()
+        .unwrap()
+        .remove("position_unit");
     std::fs::write(&mj, j.to_string()).unwrap();
     let old = Model::load(&dir).unwrap();
     assert_eq!(old.manifest.config.label_smoothing, 0.0);
+    assert_eq!(
+        old.manifest.config.position_unit,
+        PositionUnit::ShoulderWidth
+    );
+    // a model trained in arm lengths converts skeleton sequences on the way in, and refuses a
+    // sequence without limb lengths (a recording in shoulder widths), naming it
+    j["config"]["position_unit"] = serde_json::json!("arm-length");
+    std::fs::write(&mj, j.to_string()).unwrap();
+    let arm = Model::load(&dir).unwrap();
+    assert!(arm.run(&seqs[0], false).is_ok());
+    let rec = Sequence {
+        body_scale: Vec::new(),
+        ..seqs[0].clone()
+    };
+    let e = format!("{:#}", arm.run(&rec, false).unwrap_err());
+    assert!(
+        e.contains(&rec.name) && e.contains("shoulder-width") && e.contains("arm-length"),
+        "{e}"
+    );
     assert_eq!(old.manifest.smoothing, 0.0);
     assert_eq!(
         old.manifest.decider().unwrap().gesture_refractory_frames,
