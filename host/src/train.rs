@@ -1030,6 +1030,53 @@ fn dot(a: &[f32], b: &[f32]) -> f32 {
     t
 }
 
+/// Four [`dot`]s of `w`'s rows with the same `x`, each summed exactly as `dot` sums it (eight
+/// lanes, then the lanes in order, then the remainder in order), interleaved so that the four
+/// chains of additions overlap: the same bits, without waiting on one chain at a time.
+fn dot4(w: [&[f32]; 4], x: &[f32]) -> [f32; 4] {
+    let mut acc = [[0f32; 8]; 4];
+    let rows = w[0]
+        .chunks_exact(8)
+        .zip(w[1].chunks_exact(8))
+        .zip(w[2].chunks_exact(8).zip(w[3].chunks_exact(8)));
+    for (((a, b), (c, d)), xc) in rows.zip(x.chunks_exact(8)) {
+        for k in 0..8 {
+            acc[0][k] += a[k] * xc[k];
+            acc[1][k] += b[k] * xc[k];
+            acc[2][k] += c[k] * xc[k];
+            acc[3][k] += d[k] * xc[k];
+        }
+    }
+    let n = x.len() / 8 * 8;
+    core::array::from_fn(|q| {
+        let mut t: f32 = acc[q].iter().sum();
+        for (a, b) in w[q][n..].iter().zip(&x[n..]) {
+            t += a * b;
+        }
+        t
+    })
+}
+
+/// A sigmoid layer: `out[j] = sigmoid(dot(w row j, x) + b[j])`, rows of `x.len()` weights, with
+/// the same bits as computing each output alone.
+fn layer(w: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
+    let n = x.len();
+    let mut j = 0;
+    while j + 4 <= out.len() {
+        let r = |q: usize| &w[(j + q) * n..(j + q + 1) * n];
+        let z = dot4([r(0), r(1), r(2), r(3)], x);
+        out[j..j + 4].copy_from_slice(&z);
+        j += 4;
+    }
+    for (jj, o) in out.iter_mut().enumerate().skip(j) {
+        *o = dot(&w[jj * n..(jj + 1) * n], x);
+    }
+    // the logistic function over the whole layer at once (vectorised)
+    for (o, bj) in out.iter_mut().zip(b) {
+        *o = sigmoid(*o + bj);
+    }
+}
+
 fn axpy(y: &mut [f32], a: f32, x: &[f32]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += a * xi;
@@ -1088,12 +1135,13 @@ impl TrainNet {
     fn forward_logit(&self, x: &[f32], s: &mut Scratch) -> f32 {
         let [w1, b1, w2, b2, w3, b3] = self.offsets();
         let i = self.inputs;
-        for j in 0..H1 {
-            s.a1[j] = sigmoid(dot(&self.p[w1 + j * i..w1 + (j + 1) * i], x) + self.p[b1 + j]);
-        }
-        for j in 0..H2 {
-            s.a2[j] = sigmoid(dot(&self.p[w2 + j * H1..w2 + (j + 1) * H1], &s.a1) + self.p[b2 + j]);
-        }
+        layer(&self.p[w1..w1 + H1 * i], &self.p[b1..b1 + H1], x, &mut s.a1);
+        layer(
+            &self.p[w2..w2 + H2 * H1],
+            &self.p[b2..b2 + H2],
+            &s.a1,
+            &mut s.a2,
+        );
         dot(&self.p[w3..w3 + H2], &s.a2) + self.p[b3]
     }
 
