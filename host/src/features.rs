@@ -123,8 +123,7 @@ pub fn mirror_gap(a: &[f32], b: &[f32]) -> f32 {
 }
 
 /// The static features of one skeleton (see [`STATIC`]), positions in shoulder widths, the
-/// shoulder width (m), the arm length (m) and whether both arms hang straight ([`hanging`]),
-/// or `None`.
+/// shoulder width (m) and the limb lengths ([`Limbs`]), or `None`.
 fn static_features(s: &[[f32; 3]; JOINTS]) -> Option<([f32; STATIC], f32, Limbs)> {
     let mut f = [0f32; STATIC];
     let (fwd, lat, up) = torso_axes(s)?;
@@ -302,8 +301,8 @@ pub enum PositionUnit {
     #[default]
     ShoulderWidth,
     /// The arm features in the person's arm length, measured causally on the frames where the
-    /// arms hang straight (see [`skeleton_features`]), so that an outstretched arm is about 1
-    /// for everyone; the leg features in the frame's shoulder width. Person to person, arm
+    /// arms hang straight (see [`skeleton_features`]), so that the arm's full reach is 1 for
+    /// everyone; the leg features in the frame's shoulder width. Person to person, arm
     /// length over shoulder width ranges from 1.31 to 1.57 on MSRC-12 p01–p10.
     ArmLength,
     /// The arm features in the person's arm length and the leg features in their leg length,
