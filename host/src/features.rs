@@ -261,7 +261,6 @@ pub fn sequence_features(frames: &[Frame]) -> Vec<Option<[f32; FULL]>> {
 pub fn skeleton_features(frames: &[Frame]) -> (Vec<Option<[f32; FULL]>>, Vec<[f32; 2]>) {
     let mut out = Vec::with_capacity(frames.len());
     let mut scale = Vec::with_capacity(frames.len());
-    let mut prev: Option<[f32; STATIC]> = None;
     let (mut arm, mut leg) = (RunningLength::default(), RunningLength::default());
     for fr in frames {
         let cur = fr.skeleton.as_ref().and_then(static_features);
@@ -271,23 +270,33 @@ pub fn skeleton_features(frames: &[Frame]) -> (Vec<Option<[f32; FULL]>>, Vec<[f3
                 leg.add(l.leg, l.legs_straight).map_or(f32::NAN, |u| sw / u),
             ]
         }));
-        let cur = cur.map(|c| c.0);
-        out.push(cur.map(|c| {
+        out.push(cur.map(|(c, _, _)| {
             let mut f = [0f32; FULL];
             f[..25].copy_from_slice(&c[..25]);
             f[31..37].copy_from_slice(&c[25..31]);
             f[37..40].copy_from_slice(&c[31..34]);
-            if let Some(pv) = prev {
-                for k in 0..6 {
-                    f[25 + k] = c[9 + k] - pv[9 + k];
-                }
-            }
-            set_asymmetry(&mut f);
             f
         }));
-        prev = cur;
     }
+    set_motion(&mut out);
     (out, scale)
+}
+
+/// Sets the hand velocities (25..31: the hands 9..15 minus the previous frame's, 0 at the
+/// first frame and after a gap) and then the asymmetries ([`set_asymmetry`]) of every frame
+/// from its positions. The one definition of the motion features: skeletons, unit changes and
+/// resampled sequences all go through it.
+pub fn set_motion(frames: &mut [Option<[f32; FULL]>]) {
+    let mut prev: Option<[f32; FULL]> = None;
+    for f in frames.iter_mut() {
+        if let Some(f) = f.as_mut() {
+            for k in 0..6 {
+                f[25 + k] = prev.map_or(0.0, |p| f[9 + k] - p[9 + k]);
+            }
+            set_asymmetry(f);
+        }
+        prev = *f;
+    }
 }
 
 /// The unit of the position features. The arm features are the hands and elbows relative to
@@ -419,7 +428,6 @@ impl Sequence {
         }
         let legs = unit == PositionUnit::BodyLengths;
         let mut frames = self.frames.clone();
-        let mut prev: Option<[f32; FULL]> = None;
         for (f, &[arm, leg]) in frames.iter_mut().zip(&self.body_scale) {
             if legs && leg.is_nan() {
                 *f = None;
@@ -433,13 +441,9 @@ impl Sequence {
                         *v *= leg;
                     }
                 }
-                for k in 0..6 {
-                    f[25 + k] = prev.map_or(0.0, |p| f[9 + k] - p[9 + k]);
-                }
-                set_asymmetry(f);
             }
-            prev = *f;
         }
+        set_motion(&mut frames);
         Ok(Cow::Owned(Sequence {
             name: self.name.clone(),
             subject: self.subject,

@@ -387,7 +387,7 @@ impl Model {
         if let Some(c) = raw.get_mut("config").and_then(|c| c.as_object_mut()) {
             c.entry("label_smoothing").or_insert(serde_json::json!(0.0));
             c.entry("position_unit")
-                .or_insert(serde_json::json!(PositionUnit::ShoulderWidth.name()));
+                .or_insert(serde_json::to_value(PositionUnit::ShoulderWidth)?);
         }
         let m: Manifest = serde_json::from_value(raw)
             .with_context(|| format!("{}: not a model manifest", p.display()))?;

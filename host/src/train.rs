@@ -716,15 +716,7 @@ pub fn time_warp(seq: &Sequence, speed: f32) -> Sequence {
     }
     // velocities (25..31) from the resampled hands (9..15), 0 after a gap, and the
     // asymmetries that depend on them
-    for j in (0..m).rev() {
-        let prev = if j > 0 { frames[j - 1] } else { None };
-        if let Some(f) = frames[j].as_mut() {
-            for k in 0..6 {
-                f[25 + k] = prev.map_or(0.0, |p| f[9 + k] - p[9 + k]);
-            }
-            crate::features::set_asymmetry(f);
-        }
-    }
+    crate::features::set_motion(&mut frames);
     let tags = seq
         .tags
         .iter()
