@@ -383,24 +383,52 @@ pub fn tune(a: &TuneArgs) -> Result<()> {
     Ok(())
 }
 
-#[derive(Serialize, Clone)]
-struct CvRow {
-    config: String,
-    macro_f1: f64,
-    arms_macro_f1: f64,
-    micro_f1: f64,
-    instance_accuracy: f64,
-    instance_accuracy_peak: f64,
-    stray_per_minute: f64,
-    fold_macro_f1: Vec<f64>,
-    train_seconds_per_fold: Vec<f64>,
-    us_per_frame: f64,
-    per_gesture_f1: Vec<f64>,
-    per_gesture_stray: Vec<u32>,
+/// One configuration's result in `gesticam cv` (one JSON object of `cv --json`): the counts
+/// of every test fold pooled, then scored as `eval` scores one evaluation.
+#[derive(Serialize, Clone, Debug)]
+pub struct CvRow {
+    /// The configuration's name (`-int16` appended for the fixed-point run of `better`).
+    pub config: String,
+    /// Macro-F1 over the 12 gestures, pooled.
+    pub macro_f1: f64,
+    /// Macro-F1 over the nine arm gestures, pooled.
+    pub arms_macro_f1: f64,
+    /// Micro-F1, pooled.
+    pub micro_f1: f64,
+    /// Instance accuracy, mean reading, pooled.
+    pub instance_accuracy: f64,
+    /// Instance accuracy, peak reading, pooled.
+    pub instance_accuracy_peak: f64,
+    /// Stray events per minute, pooled.
+    pub stray_per_minute: f64,
+    /// Macro-F1 of each test fold alone, in fold order.
+    pub fold_macro_f1: Vec<f64>,
+    /// Arms-only macro-F1 of each test fold alone.
+    pub fold_arms_macro_f1: Vec<f64>,
+    /// Wall-clock training seconds of each fold's model.
+    pub train_seconds_per_fold: Vec<f64>,
+    /// Mean recogniser time per frame over the folds, µs.
+    pub us_per_frame: f64,
+    /// F1 per gesture G1..G12, pooled.
+    pub per_gesture_f1: Vec<f64>,
+    /// Stray events per gesture, pooled.
+    pub per_gesture_stray: Vec<u32>,
+    /// The pooled counts per gesture (tags, events, matched, …), as `eval --json` gives them.
+    pub per_gesture: Vec<crate::eval::Prf>,
+    /// The pooled confusion matrix (`confusion[tag][nearest event]`, last column none), as in
+    /// `eval --json`.
+    pub confusion: Vec<Vec<u32>>,
 }
 
 /// Runs `gesticam cv`.
 pub fn cv(a: &CvArgs) -> Result<()> {
+    let rows = cv_rows(a)?;
+    print_cv(a, &rows)
+}
+
+/// The rows `gesticam cv` prints: every configuration of `a.configs`, trained and evaluated on
+/// each fold of `a.subjects`.
+pub fn cv_rows(a: &CvArgs) -> Result<Vec<CvRow>> {
     let subjects = parse_subjects(&a.subjects)?;
     if a.fold_size == 0 || subjects.len() <= a.fold_size {
         bail!("need more subjects than --fold-size");
@@ -423,6 +451,7 @@ pub fn cv(a: &CvArgs) -> Result<()> {
         let mut pooled = Counts::default();
         let mut pooled_q = Counts::default();
         let (mut fold_f1, mut fold_f1_q, mut secs) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut fold_arms, mut fold_arms_q) = (Vec::new(), Vec::new());
         let (mut ns, mut ns_q) = (0.0, 0.0);
         for test in &folds {
             let train_s: Vec<u32> = subjects
@@ -440,11 +469,13 @@ pub fn cv(a: &CvArgs) -> Result<()> {
             let (c, t) = model.evaluate(&test_seqs, false)?;
             ns += t / folds.len() as f64;
             fold_f1.push(scores(&c).macro_f1);
+            fold_arms.push(scores(&c).arms_macro_f1);
             pooled.add(&c);
             if with_fixed {
                 let (cq, tq) = model.evaluate(&test_seqs, true)?;
                 ns_q += tq / folds.len() as f64;
                 fold_f1_q.push(scores(&cq).macro_f1);
+                fold_arms_q.push(scores(&cq).arms_macro_f1);
                 pooled_q.add(&cq);
             }
             eprintln!(
@@ -454,7 +485,7 @@ pub fn cv(a: &CvArgs) -> Result<()> {
                 secs.last().copied().unwrap_or(0.0)
             );
         }
-        let mut push = |label: String, c: &Counts, f: Vec<f64>, us: f64| {
+        let mut push = |label: String, c: &Counts, f: Vec<f64>, fa: Vec<f64>, us: f64| {
             let s = scores(c);
             rows.push(CvRow {
                 config: label,
@@ -465,22 +496,30 @@ pub fn cv(a: &CvArgs) -> Result<()> {
                 instance_accuracy_peak: s.instance_accuracy_peak,
                 stray_per_minute: s.stray_per_minute,
                 fold_macro_f1: f,
+                fold_arms_macro_f1: fa,
                 train_seconds_per_fold: secs.clone(),
                 us_per_frame: us,
                 per_gesture_f1: s.per_gesture.iter().map(|p| p.f1).collect(),
                 per_gesture_stray: s.per_gesture.iter().map(|p| p.stray).collect(),
+                confusion: c.confusion.iter().map(|r| r.to_vec()).collect(),
+                per_gesture: s.per_gesture,
             });
         };
-        push(cfg.name.clone(), &pooled, fold_f1, ns / 1e3);
+        push(cfg.name.clone(), &pooled, fold_f1, fold_arms, ns / 1e3);
         if with_fixed {
             push(
                 format!("{}-int16", cfg.name),
                 &pooled_q,
                 fold_f1_q,
+                fold_arms_q,
                 ns_q / 1e3,
             );
         }
     }
+    Ok(rows)
+}
+
+fn print_cv(a: &CvArgs, rows: &[CvRow]) -> Result<()> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
@@ -488,7 +527,7 @@ pub fn cv(a: &CvArgs) -> Result<()> {
             "{:<16} {:>8} {:>8} {:>8} {:>11} {:>10} {:>9}   per-gesture F1 G1..G12",
             "config", "macro", "arms", "micro", "inst m/p", "train s", "µs/frame"
         );
-        for r in &rows {
+        for r in rows {
             let mean_s = r.train_seconds_per_fold.iter().sum::<f64>()
                 / r.train_seconds_per_fold.len().max(1) as f64;
             let pg: Vec<String> = r.per_gesture_f1.iter().map(|f| format!("{f:.2}")).collect();
@@ -505,8 +544,8 @@ pub fn cv(a: &CvArgs) -> Result<()> {
             );
         }
         println!(
-            "(pooled over {} folds of {} subjects; thresholds and early stopping on the two highest training subjects of each fold)",
-            folds.len(),
+            "(pooled over {} folds of {} subjects; early stopping and decision settings on each configuration's validation subjects, the highest-numbered training subjects of each fold)",
+            rows.first().map_or(0, |r| r.fold_macro_f1.len()),
             a.fold_size
         );
     }

@@ -530,3 +530,75 @@ fn msrc12_unseen_subject() {
         s.macro_f1
     );
 }
+
+#[test]
+fn cv_pools_the_folds_and_reports_their_counts() {
+    use gesticam_host::recognize_cmd::{CvArgs, cv_rows};
+    let dir = tmp("cv");
+    let rec = dir.join("rec");
+    std::fs::create_dir_all(&rec).unwrap();
+    let mut tags = [0u32; 12];
+    for s in 1..=3 {
+        for g in 0..3u8 {
+            let seq = synthetic(s, g, 1800);
+            tags[g as usize] += seq.tags.len() as u32;
+            let text = gesticam_host::recording::to_text(&seq, FULL);
+            std::fs::write(rec.join(format!("syn_{g}_p{s:02}.gcrec")), text).unwrap();
+        }
+    }
+    let cfg = dir.join("quick.toml");
+    std::fs::write(
+        &cfg,
+        "name = \"quick\"\nposition_unit = \"shoulder-width\"\nensemble = 1\nnegatives = 2000\n\
+         validation_subjects = 1\n[optimizer]\nkind = \"adam\"\nlr = 0.005\nbatch = 16\n\
+         max_epochs = 20\npatience = 4\nweight_decay = 0.0001\n",
+    )
+    .unwrap();
+    let args = |fold_size: usize| CvArgs {
+        msrc12: rec.clone(),
+        subjects: "1-3".into(),
+        fold_size,
+        configs: cfg.display().to_string(),
+        json: true,
+    };
+    let rows = cv_rows(&args(1)).unwrap();
+    assert_eq!(rows.len(), 1);
+    let r = &rows[0];
+    assert_eq!(r.config, "quick");
+    // three folds of one test subject each, every figure per fold
+    assert_eq!(r.fold_macro_f1.len(), 3);
+    assert_eq!(r.fold_arms_macro_f1.len(), 3);
+    assert_eq!(r.train_seconds_per_fold.len(), 3);
+    // the pooled counts hold every tag of every fold once, and agree with the other figures
+    assert_eq!(r.per_gesture.len(), 12);
+    for (g, &t) in tags.iter().enumerate() {
+        let p = &r.per_gesture[g];
+        assert_eq!(p.tags, t, "G{}", g + 1);
+        assert!(p.matched <= p.tags.min(p.events), "G{}", g + 1);
+        assert_eq!(p.f1, r.per_gesture_f1[g]);
+        assert_eq!(p.stray, r.per_gesture_stray[g]);
+        assert_eq!(r.confusion[g].len(), 13);
+        assert_eq!(
+            r.confusion[g].iter().sum::<u32>(),
+            tags[g],
+            "G{} confusion row",
+            g + 1
+        );
+    }
+    // the synthetic gestures are learnt on two subjects and found on the third
+    let matched: u32 = r.per_gesture.iter().map(|p| p.matched).sum();
+    assert!(matched * 2 > tags.iter().sum::<u32>(), "{matched} matched");
+    // bad input is refused by name
+    let e = format!("{:#}", cv_rows(&args(3)).unwrap_err());
+    assert!(e.contains("--fold-size"), "{e}");
+    let e = format!(
+        "{:#}",
+        cv_rows(&CvArgs {
+            configs: "no-such-config".into(),
+            ..args(1)
+        })
+        .unwrap_err()
+    );
+    assert!(e.contains("no-such-config"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
