@@ -468,14 +468,16 @@ pub fn cv_rows(a: &CvArgs) -> Result<Vec<CvRow>> {
                 .collect();
             let (c, t) = model.evaluate(&test_seqs, false)?;
             ns += t / folds.len() as f64;
-            fold_f1.push(scores(&c).macro_f1);
-            fold_arms.push(scores(&c).arms_macro_f1);
+            let sc = scores(&c);
+            fold_f1.push(sc.macro_f1);
+            fold_arms.push(sc.arms_macro_f1);
             pooled.add(&c);
             if with_fixed {
                 let (cq, tq) = model.evaluate(&test_seqs, true)?;
                 ns_q += tq / folds.len() as f64;
-                fold_f1_q.push(scores(&cq).macro_f1);
-                fold_arms_q.push(scores(&cq).arms_macro_f1);
+                let sq = scores(&cq);
+                fold_f1_q.push(sq.macro_f1);
+                fold_arms_q.push(sq.arms_macro_f1);
                 pooled_q.add(&cq);
             }
             eprintln!(
