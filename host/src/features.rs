@@ -202,10 +202,10 @@ struct Limbs {
 fn limb(s: &[[f32; 3]; JOINTS], a: usize, b: usize, c: usize) -> (f32, bool) {
     let (pa, pb, pc) = (p(s, a), p(s, b), p(s, c));
     let (u, v) = (pb.sub(pa), pc.sub(pb));
-    let cos = u.dot(v) / (u.norm() * v.norm());
+    let (nu, nv) = (u.norm(), v.norm());
     (
-        u.norm() + v.norm(),
-        cos > 0.906_307_8 && pc.y < pb.y && pb.y < pa.y,
+        nu + nv,
+        u.dot(v) / (nu * nv) > 0.906_307_8 && pc.y < pb.y && pb.y < pa.y,
     )
 }
 
@@ -241,11 +241,6 @@ impl RunningLength {
         };
         (n > 0.0).then(|| (sum / n) as f32)
     }
-}
-
-/// Features of every frame of a skeleton sequence (`None` = gap), positions in shoulder widths.
-pub fn sequence_features(frames: &[Frame]) -> Vec<Option<[f32; FULL]>> {
-    skeleton_features(frames).0
 }
 
 /// Features of every frame of a skeleton sequence (`None` = gap), positions in shoulder
@@ -354,7 +349,7 @@ pub fn set_asymmetry(f: &mut [f32; FULL]) {
 /// right blocks swap (arm angles 0..8, hands, ankles, velocities, elbows, hand–head distances),
 /// every torso-frame `left` component changes sign, and so do the yaw (8) and the torso's
 /// lean to the left (16); the hip height, the hands' distance and both asymmetries stay. This
-/// equals [`sequence_features`] of the reflected skeleton with the left and right joints
+/// equals [`skeleton_features`] of the reflected skeleton with the left and right joints
 /// swapped (the arm frames are mirror images of each other, see `crate::torso`).
 pub fn mirror_features(f: &[f32; FULL]) -> [f32; FULL] {
     let mut m = *f;
@@ -421,8 +416,10 @@ impl Sequence {
                 unit.name(),
                 if self.unit == PositionUnit::ShoulderWidth {
                     "only skeletons carry the limb lengths (export the recording again with `--unit`)"
-                } else {
+                } else if unit == PositionUnit::ShoulderWidth {
                     "limb lengths cannot be turned back into shoulder widths"
+                } else {
+                    "only skeletons carry both limb lengths (export the recording again with `--unit`)"
                 }
             );
         }
@@ -573,7 +570,7 @@ mod tests {
                 skeleton: Some([[0.0; 3]; JOINTS]),
             },
         ];
-        let f = sequence_features(&frames);
+        let f = skeleton_features(&frames).0;
         assert_eq!(f, vec![None, None]);
     }
 
@@ -646,8 +643,8 @@ mod tests {
                 })
                 .collect()
         };
-        let plain = sequence_features(&frames(&|s| s));
-        let mirrored = sequence_features(&frames(&mirror_skeleton));
+        let plain = skeleton_features(&frames(&|s| s)).0;
+        let mirrored = skeleton_features(&frames(&mirror_skeleton)).0;
         for (a, b) in plain.iter().zip(&mirrored) {
             let (a, b) = (a.expect("a usable pose"), b.expect("a usable pose"));
             let m = mirror_features(&a);
@@ -779,6 +776,14 @@ mod tests {
             e.starts_with("p:") && e.contains("cannot be turned back"),
             "{e}"
         );
+        let e = a
+            .in_unit(PositionUnit::BodyLengths)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("both limb lengths") && e.contains("--unit"),
+            "{e}"
+        );
         let rec = Sequence {
             body_scale: Vec::new(),
             ..s.clone()
@@ -811,7 +816,7 @@ mod tests {
                 skeleton: None,
             }])
             .collect();
-        let f = sequence_features(&frames);
+        let f = skeleton_features(&frames).0;
         assert_eq!(f.len(), 5);
         assert!(f[4].is_none(), "a gap stays a gap");
         let f: Vec<[f32; FULL]> = f[..4].iter().map(|v| v.expect("a usable pose")).collect();

@@ -275,17 +275,29 @@ impl Model {
     /// `seq` with its position features in the unit the model was trained on (borrowed when
     /// they already are; thesis-feature models have no position features and take any).
     pub fn prepare<'a>(&self, seq: &'a Sequence) -> Result<Cow<'a, Sequence>> {
-        match self.nets {
-            Nets::Thesis(_) => Ok(Cow::Borrowed(seq)),
-            Nets::Full(_) => seq.in_unit(self.manifest.config.position_unit),
-        }
+        prepared(seq, self.features(), self.manifest.config.position_unit)
     }
 
-    /// [`Model::prepare`] for every sequence, owned.
+    /// [`Model::prepare`] for every sequence, owned (a sequence already in the model's unit is
+    /// kept as it is).
     pub fn prepare_all(&self, seqs: Vec<Sequence>) -> Result<Vec<Sequence>> {
         seqs.into_iter()
-            .map(|s| Ok(self.prepare(&s)?.into_owned()))
+            .map(|s| {
+                let converted = match self.prepare(&s)? {
+                    Cow::Owned(c) => Some(c),
+                    Cow::Borrowed(_) => None,
+                };
+                Ok(converted.unwrap_or(s))
+            })
             .collect()
+    }
+
+    /// The feature set of the networks.
+    fn features(&self) -> FeatureSet {
+        match self.nets {
+            Nets::Thesis(_) => FeatureSet::Thesis,
+            Nets::Full(_) => FeatureSet::Full,
+        }
     }
 
     fn run_with(
@@ -444,6 +456,31 @@ impl Model {
     }
 }
 
+/// `seq` as networks on `features` with positions in `unit` read it: thesis features have no
+/// positions and take any sequence; the others convert it ([`Sequence::in_unit`]), borrowed
+/// when it already is in `unit`.
+fn prepared(seq: &Sequence, features: FeatureSet, unit: PositionUnit) -> Result<Cow<'_, Sequence>> {
+    match features {
+        FeatureSet::Thesis => Ok(Cow::Borrowed(seq)),
+        FeatureSet::Full => seq.in_unit(unit),
+    }
+}
+
+/// [`prepared`] for a set of sequences: the slice itself when none needs converting.
+fn prepared_all(
+    seqs: &[Sequence],
+    features: FeatureSet,
+    unit: PositionUnit,
+) -> Result<Cow<'_, [Sequence]>> {
+    if features == FeatureSet::Thesis || seqs.iter().all(|s| s.unit == unit) {
+        return Ok(Cow::Borrowed(seqs));
+    }
+    seqs.iter()
+        .map(|s| Ok(prepared(s, features, unit)?.into_owned()))
+        .collect::<Result<Vec<_>>>()
+        .map(Cow::Owned)
+}
+
 /// Splits training subjects into (fit, validation): the highest-numbered
 /// `cfg.validation_subjects` are held out (none when that would leave nothing to fit).
 pub fn split_validation(subjects: &[u32], cfg: &TrainConfig) -> (Vec<u32>, Vec<u32>) {
@@ -590,15 +627,11 @@ fn val_f1(cache: &[(FrameScores, &Sequence)], d: DeciderConfig<GESTURES>) -> f64
 /// (when `val` is empty, selection uses `fit`).
 pub fn fit(fit: &[Sequence], val: &[Sequence], cfg: &TrainConfig, progress: bool) -> Result<Model> {
     cfg.validate()?;
-    let in_unit = |seqs: &[Sequence]| -> Result<Vec<Sequence>> {
-        seqs.iter()
-            .map(|s| match cfg.features {
-                FeatureSet::Thesis => Ok(s.clone()),
-                FeatureSet::Full => Ok(s.in_unit(cfg.position_unit)?.into_owned()),
-            })
-            .collect()
-    };
-    let (fit, val) = (&in_unit(fit)?[..], &in_unit(val)?[..]);
+    let (fit, val) = (
+        prepared_all(fit, cfg.features, cfg.position_unit)?,
+        prepared_all(val, cfg.features, cfg.position_unit)?,
+    );
+    let (fit, val) = (&fit[..], &val[..]);
     let (manifest, nets, curves) = match cfg.features {
         FeatureSet::Thesis => {
             let (m, n, c) = fit_generic::<THESIS, I_THESIS>(fit, val, cfg, progress)?;

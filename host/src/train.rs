@@ -688,7 +688,7 @@ pub fn training_gate(cfg: &TrainConfig) -> GateConfig {
 /// `seq` resampled at `speed` (1.2 plays it 20 % faster): frame `j` of the result is frame
 /// `j·speed` of the source, linearly interpolated (angles across the ±π cut take the nearer
 /// frame; a gap on either side is a gap); hand velocities are recomputed from the resampled
-/// hands exactly as [`crate::features::sequence_features`] computes them; tags move to
+/// hands exactly as [`crate::features::skeleton_features`] computes them; tags move to
 /// `round(frame / speed)`. Causality is untouched: this only makes training sequences.
 pub fn time_warp(seq: &Sequence, speed: f32) -> Sequence {
     let n = seq.frames.len();
