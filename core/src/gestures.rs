@@ -22,8 +22,9 @@
 //! - A network output that is NaN never wins (it counts as 0).
 //! - After an event for gesture `g`, `g` fires again only after its score fell below its
 //!   threshold (re-arming), at least `refractory_frames` frames passed since any event and at
-//!   least `gesture_refractory_frames[g]` since the last event of `g`. An event is emitted
-//!   `delay_frames` after its decision (at most one waits at a time).
+//!   least `gesture_refractory_frames[g]` since the last event of `g`. An event of `g` is
+//!   emitted `delay_frames − gesture_early_frames[g]` (at least 0) frames after its decision
+//!   (at most one waits at a time).
 //! - Optional causal smoothing: the decider works on an exponential moving average of each
 //!   score over the frames since the last gap (`smoothing` = 0 is off); it never looks ahead.
 //! - Two-hand rules: a gesture whose rule is [`HandRule::Both`] scores the *minimum* of its left-
@@ -268,6 +269,11 @@ pub struct DeciderConfig<const G: usize> {
     /// `refractory_frames`; 0 = no extra wait). A gesture whose score wavers during one stroke
     /// needs a long one, a gesture repeated quickly a short one.
     pub gesture_refractory_frames: [u32; G],
+    /// Per gesture: frames by which its event goes out sooner than `delay_frames` (the delay
+    /// is `delay_frames` minus this, at least 0; 0 = the common delay). A gesture whose network
+    /// was trained to fire later than the others (its stroke labels after the action point,
+    /// the host's `stroke_shift`) needs that much less delay.
+    pub gesture_early_frames: [u32; G],
     /// Causal exponential smoothing of the gesture and phase scores, `s ← a·s + (1 − a)·x` per
     /// frame, restarted after every gap. `a = 0` is off; values are clamped to `[0, 0.99]`
     /// and NaN counts as 0.
@@ -346,8 +352,14 @@ impl<const G: usize> Decider<G> {
         let gap = scores.is_none();
         let decided = self.decide(scores);
         if let (Some(e), None) = (decided, self.pending) {
+            let early = self
+                .cfg
+                .gesture_early_frames
+                .get(usize::from(e.gesture))
+                .copied()
+                .unwrap_or(0);
             self.pending = Some((
-                frame.saturating_add(self.cfg.delay_frames),
+                frame.saturating_add(self.cfg.delay_frames.saturating_sub(early)),
                 e.gesture,
                 e.score,
             ));
@@ -681,6 +693,7 @@ mod tests {
             rule: [HandRule::Either, HandRule::Both],
             delay_frames: 0,
             gesture_refractory_frames: [0; 2],
+            gesture_early_frames: [0; 2],
             smoothing: 0.0,
             peak_frames: 0,
         }
@@ -734,6 +747,35 @@ mod tests {
             .map(|e| e.frame)
             .collect();
         assert_eq!(frames, [4]);
+    }
+
+    #[test]
+    fn early_frames_shorten_one_gestures_delay() {
+        // delay 3; gesture 1 goes out 2 frames sooner, and an early count above the delay
+        // means no delay at all
+        let run = |early: [u32; 2]| {
+            let mut d = Decider::new(DeciderConfig {
+                delay_frames: 3,
+                refractory_frames: 0,
+                rule: [HandRule::Either; 2],
+                gesture_early_frames: early,
+                ..decider(false)
+            });
+            (0..16)
+                .filter_map(|k| {
+                    let s = match k {
+                        1 => [0.9, 0.0],
+                        8 => [0.0, 0.9],
+                        _ => [0.1, 0.1],
+                    };
+                    d.step(Some((&s, 0.0, 0.0)))
+                })
+                .map(|e| (e.frame, e.gesture))
+                .collect::<std::vec::Vec<_>>()
+        };
+        assert_eq!(run([0, 0]), [(4, 0), (11, 1)]);
+        assert_eq!(run([0, 2]), [(4, 0), (9, 1)]);
+        assert_eq!(run([0, 7]), [(4, 0), (8, 1)]);
     }
 
     #[test]

@@ -178,6 +178,9 @@ impl Manifest {
             gesture_refractory_frames: core::array::from_fn(|g| {
                 self.gesture_refractory_frames.get(g).copied().unwrap_or(0)
             }),
+            gesture_early_frames: core::array::from_fn(|g| {
+                self.config.stroke_shift.get(g).copied().unwrap_or(0)
+            }),
             smoothing: self.smoothing,
             peak_frames: self.peak_frames,
         })
@@ -400,6 +403,7 @@ impl Model {
             c.entry("label_smoothing").or_insert(serde_json::json!(0.0));
             c.entry("position_unit")
                 .or_insert(serde_json::to_value(PositionUnit::ShoulderWidth)?);
+            c.entry("stroke_shift").or_insert(serde_json::json!([]));
         }
         let m: Manifest = serde_json::from_value(raw)
             .with_context(|| format!("{}: not a model manifest", p.display()))?;

@@ -28,9 +28,9 @@ pub struct TrainArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// A built-in configuration instead: better, thesis, thesis-unbalanced, previous, with-gate,
-    /// no-features, no-phase, round2, round3, round4, round7, round11, round12, warp, stride,
-    /// stride-ensemble3, no-ensemble, no-refit, no-smoothing, no-label-smoothing,
-    /// shoulder-width-units.
+    /// no-features, no-phase, round2, round3, round4, round7, round11, round12, round15, warp,
+    /// stride, stride-ensemble3, no-ensemble, no-refit, no-smoothing, no-label-smoothing,
+    /// shoulder-width-units, no-stroke-shift.
     #[arg(long, conflicts_with = "config")]
     pub preset: Option<String>,
     /// The model folder to write.

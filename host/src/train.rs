@@ -216,7 +216,21 @@ pub struct TrainConfig {
     /// converted on the way in (training, and every run of the model); a recording in
     /// shoulder widths carries no limb lengths, cannot be converted and is refused by name.
     pub position_unit: PositionUnit,
+    /// Per gesture (G1 first), frames by which the positives of the gesture's *own* network
+    /// sit after the action point (empty: none; `better` shifts G11 by 5). MSRC-12 tags G11
+    /// (beat both) at the last beat of a series: a window ending at that beat looks like one
+    /// ending at any earlier beat, and only a few frames later has it seen the beating stop.
+    /// The gesture's windows at the action point that fall outside the shifted labels become
+    /// its network's hard negatives ("not yet"); every other network and the phase labels keep
+    /// the labels at the action point ([`Labels::own`]). The decider takes the shift off the
+    /// gesture's event delay (`DeciderConfig::gesture_early_frames`), so its events are not
+    /// later than the others'. Empty or 12 values, each at most [`MAX_STROKE_SHIFT`] (events
+    /// match tags at most 15 frames away).
+    pub stroke_shift: Vec<u32>,
 }
+
+/// The largest per-gesture [`TrainConfig::stroke_shift`], frames.
+pub const MAX_STROKE_SHIFT: u32 = 12;
 
 impl Default for TrainConfig {
     fn default() -> Self {
@@ -225,14 +239,30 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The better configuration: [`TrainConfig::round12`] (issue 5, twelfth round;
-    /// BENCHMARKS.md round 12), round 11's with positions in the person's limb lengths. Round
+    /// The better configuration: [`TrainConfig::round15`] (issue 5, fifteenth round;
+    /// BENCHMARKS.md round 15), round 12's (positions in the person's limb lengths) with G11's
+    /// labels after its action point. Round
     /// 7 had adopted [`TrainConfig::round7`], but its evidence came from gate copies that ran in step (every
     /// MSRC-12 recording begins with gap frames); once the copies were fixed, scoring every 3rd
     /// frame no longer beat round 4 in the paired test.
     pub fn better() -> Self {
         TrainConfig {
             name: "better".into(),
+            ..TrainConfig::round15()
+        }
+    }
+
+    /// `better` of the fifteenth round: [`TrainConfig::round12`] with G11's own network
+    /// trained to fire 5 frames after the action point and its event delay 5 frames shorter
+    /// (`stroke_shift`; MSRC-12 tags G11 at the last beat of a series). It passed round 15's
+    /// paired test on the inner folds' seeds 5–9 (+0.006 macro-F1, +0.010 arms-only) and on
+    /// fresh seeds 20–24 (+0.007, +0.009), each more than 2.5 SE (BENCHMARKS.md round 15).
+    pub fn round15() -> Self {
+        let mut stroke_shift = vec![0; GESTURES];
+        stroke_shift[10] = 5;
+        TrainConfig {
+            name: "round15".into(),
+            stroke_shift,
             ..TrainConfig::round12()
         }
     }
@@ -366,6 +396,7 @@ impl TrainConfig {
             joint_gestures: false,
             label_smoothing: 0.0,
             position_unit: PositionUnit::ShoulderWidth,
+            stroke_shift: Vec::new(),
         }
     }
 
@@ -404,9 +435,10 @@ impl TrainConfig {
     }
 
     /// A named built-in configuration: `better`, `round2`, `round3`, `round4`, `round7`,
-    /// `round11` and `round12` (the second to fourth, the seventh, the eleventh and the twelfth
-    /// rounds' `better`; `better` is `round12`, which is `round11` with positions in limb
-    /// lengths; `round11` is `round4` with label smoothing; `round7` is `round4` scored every
+    /// `round11`, `round12` and `round15` (the second to fourth, the seventh, the eleventh, the
+    /// twelfth and the fifteenth rounds' `better`; `better` is `round15`, which is `round12`
+    /// with G11's labels 5 frames after its action point; `round12` is `round11` with positions
+    /// in limb lengths; `round11` is `round4` with label smoothing; `round7` is `round4` scored every
     /// 3rd frame), `warp` (`round4` with time-warped copies, see [`TrainConfig::warp`]),
     /// `thesis`, `previous` (see [`TrainConfig::previous`]), `stride` (`round2` scored every
     /// 6th frame only, trained on those windows), or an ablation of `better`: `no-features`
@@ -415,7 +447,8 @@ impl TrainConfig {
     /// apart instead of 9), `no-ensemble` (one network set on 20,000 negatives), `no-refit`
     /// (networks from the fitting subjects only), `no-smoothing` (no score smoothing, no
     /// per-gesture refractory periods), `no-label-smoothing` (hard 0 / 1 targets),
-    /// `shoulder-width-units` (positions in the frame's shoulder width, i.e. `round11`);
+    /// `shoulder-width-units` (positions in the frame's shoulder width, i.e. `round11` with
+    /// `stroke_shift`), `no-stroke-shift` (G11's labels at its action point, i.e. `round12`);
     /// `thesis-unbalanced` (the thesis without balancing).
     pub fn named(name: &str) -> Result<Self> {
         let b = TrainConfig::better();
@@ -448,6 +481,12 @@ impl TrainConfig {
             "round7" => TrainConfig::round7(),
             "round11" => TrainConfig::round11(),
             "round12" => TrainConfig::round12(),
+            "round15" => TrainConfig::round15(),
+            "no-stroke-shift" => TrainConfig {
+                name: name.into(),
+                stroke_shift: Vec::new(),
+                ..b
+            },
             "shoulder-width-units" => TrainConfig {
                 name: name.into(),
                 position_unit: PositionUnit::ShoulderWidth,
@@ -594,6 +633,23 @@ impl TrainConfig {
         }
         if c.peak_grid.is_empty() {
             bail!("peak_grid must not be empty ([0] = no peak picking)");
+        }
+        if !c.stroke_shift.is_empty() && c.stroke_shift.len() != GESTURES {
+            bail!(
+                "stroke_shift holds {} values: expected none or one per gesture ({GESTURES}, G1 first)",
+                c.stroke_shift.len()
+            );
+        }
+        if let Some((g, s)) = c
+            .stroke_shift
+            .iter()
+            .enumerate()
+            .find(|(_, s)| **s > MAX_STROKE_SHIFT)
+        {
+            bail!(
+                "stroke_shift of G{}: {s} frames, at most {MAX_STROKE_SHIFT} (events match tags at most 15 frames away)",
+                g + 1
+            );
         }
         if c.train_interleave as usize > MAX_TRAIN_COPIES {
             bail!(
@@ -776,6 +832,10 @@ pub fn augment(seqs: &[Sequence], cfg: &TrainConfig) -> Vec<Sequence> {
 pub struct Labels {
     /// Gesture whose stroke covers the frame.
     pub stroke: Vec<Option<u8>>,
+    /// Gesture whose own network takes the frame as a positive: the stroke, or for a gesture
+    /// with a [`TrainConfig::stroke_shift`] its stroke labels moved that much later. Every
+    /// other network, and the phase labels, keep [`Labels::stroke`].
+    pub own: Vec<Option<u8>>,
     /// Preparation frames.
     pub preparation: Vec<bool>,
     /// Retraction frames.
@@ -793,11 +853,20 @@ pub fn label(seq: &Sequence, cfg: &TrainConfig) -> Labels {
     let n = seq.frames.len();
     let mut l = Labels {
         stroke: vec![None; n],
+        own: vec![None; n],
         preparation: vec![false; n],
         retraction: vec![false; n],
         soft: vec![None; n],
     };
     let mut starts = Vec::new();
+    // the frame the stroke labels are centred on: the action point, or later (stroke_shift)
+    let centre = |t: &crate::features::TagFrame| -> usize {
+        t.frame
+            + cfg
+                .stroke_shift
+                .get(t.gesture as usize)
+                .map_or(0, |&s| s as usize)
+    };
     for t in &seq.tags {
         let a = t.frame.saturating_sub(cfg.stroke_before);
         let b = (t.frame + cfg.stroke_after).min(n.saturating_sub(1));
@@ -805,15 +874,20 @@ pub fn label(seq: &Sequence, cfg: &TrainConfig) -> Labels {
             *s = Some(t.gesture);
         }
         starts.push((a, b));
+        let a = centre(t).saturating_sub(cfg.stroke_before);
+        let b = (centre(t) + cfg.stroke_after).min(n.saturating_sub(1));
+        for s in l.own.iter_mut().take(b + 1).skip(a) {
+            *s = Some(t.gesture);
+        }
     }
     let m = cfg.soft_margin;
     for t in &seq.tags {
-        let a = t.frame.saturating_sub(cfg.stroke_before);
-        let b = t.frame + cfg.stroke_after;
+        let a = centre(t).saturating_sub(cfg.stroke_before);
+        let b = centre(t) + cfg.stroke_after;
         let lo = a.saturating_sub(m);
         for k in lo..(b + m + 1).min(n) {
             let d = if k < a { a - k } else { k.saturating_sub(b) };
-            if d == 0 || l.stroke[k].is_some() {
+            if d == 0 || l.own[k].is_some() {
                 continue;
             }
             let v = 1.0 - d as f32 / (m as f32 + 1.0);
@@ -914,6 +988,9 @@ pub struct Samples {
     pub dim: usize,
     /// Stroke gesture per sample.
     pub stroke: Vec<Option<u8>>,
+    /// The gesture whose own network takes the sample as a positive ([`Labels::own`]); empty
+    /// when it is the stroke for every sample.
+    pub own: Vec<Option<u8>>,
     /// Preparation per sample.
     pub preparation: Vec<bool>,
     /// Retraction per sample.
@@ -937,7 +1014,9 @@ impl Samples {
     /// The target of sample `i` for a network of `role`.
     pub fn target(&self, i: usize, role: Role) -> bool {
         match role {
-            Role::Gesture { gesture, .. } => self.stroke[i] == Some(gesture),
+            Role::Gesture { gesture, .. } => {
+                self.own.get(i).copied().unwrap_or(self.stroke[i]) == Some(gesture)
+            }
             Role::Preparation => self.preparation[i],
             Role::Retraction => self.retraction[i],
         }
@@ -987,6 +1066,7 @@ pub fn windows<const F: usize, const I: usize>(
             gw.push(z.as_ref(), |x: &[f32; I]| {
                 s.x.extend_from_slice(x);
                 s.stroke.push(labels.stroke[t]);
+                s.own.push(labels.own[t]);
                 s.preparation.push(labels.preparation[t]);
                 s.retraction.push(labels.retraction[t]);
                 s.soft.push(labels.soft[t]);
@@ -1800,6 +1880,49 @@ mod tests {
     }
 
     #[test]
+    fn stroke_shift_moves_one_gestures_labels_later() {
+        // the toy's one tag is G3 (index 2) at frame 30: its stroke labels 24..=33 move to
+        // 29..=38 with a shift of 5; a shift of another gesture changes nothing
+        let seq = toy_seq();
+        let mut shift = vec![0; GESTURES];
+        shift[2] = 5;
+        let cfg = TrainConfig {
+            stroke_shift: shift,
+            ..TrainConfig::better()
+        };
+        let l = label(&seq, &cfg);
+        let own: Vec<usize> = (0..60).filter(|&t| l.own[t] == Some(2)).collect();
+        assert_eq!(own, (29..=38).collect::<Vec<_>>());
+        // only the gesture's own targets move: the stroke (other networks' hard negatives)
+        // and the phases stay at the action point
+        let plain = label(&seq, &TrainConfig::better());
+        assert_eq!(
+            (&l.stroke, &l.preparation, &l.retraction),
+            (&plain.stroke, &plain.preparation, &plain.retraction)
+        );
+        assert_eq!(plain.own, plain.stroke);
+        let mut other = vec![0; GESTURES];
+        other[10] = 5;
+        let l = label(
+            &seq,
+            &TrainConfig {
+                stroke_shift: other,
+                ..TrainConfig::better()
+            },
+        );
+        assert_eq!(l.own, plain.own);
+        // refused: a shift beyond the protocol's reach, and a list of the wrong length
+        let e = TrainConfig::from_toml("stroke_shift = [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 13, 0]")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("G11") && e.contains("13"), "{e}");
+        let e = TrainConfig::from_toml("stroke_shift = [5]")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("stroke_shift holds 1"), "{e}");
+    }
+
+    #[test]
     fn training_windows_at_more_phases_than_the_run_time_gate_allows() {
         // windows of 5 poses 9 frames apart span 37 frames: in 60 frames one gate copy ends
         // windows at 36, 45, 54; nine copies (above the core's run-time limit of 8) at every
@@ -1889,6 +2012,7 @@ mod tests {
                 rule: default_rules(),
                 delay_frames: 0,
                 gesture_refractory_frames: [0; GESTURES],
+                gesture_early_frames: [0; GESTURES],
                 smoothing: 0.0,
                 peak_frames: 0,
             };
@@ -1943,6 +2067,30 @@ mod tests {
         assert!(capped.windows(2).all(|w| w[0] < w[1]));
         // a cap above the supply and a budget above the samples take everything
         assert_eq!(pick(&s, role, 5000, 500, &mut rng).len(), 1110);
+        // a shifted gesture (own labels): its network's positives are the own ones, and its
+        // stroke samples outside them are its hard negatives; another network still sees
+        // every stroke sample of gesture 0 as a hard negative
+        s.own = (0..1110)
+            .map(|k| match k {
+                5..15 => Some(0),
+                15..110 => Some(1),
+                _ => None,
+            })
+            .collect();
+        s.stroke[10..15].fill(None);
+        let idx = pick(&s, role, 0, 0, &mut rng);
+        let pos: Vec<usize> = (0..1110).filter(|&i| s.target(i, role)).collect();
+        assert_eq!(pos, (5..15).collect::<Vec<_>>());
+        assert!(
+            (0..5).all(|i| idx.contains(&i)),
+            "not-yet windows are hard negatives"
+        );
+        let other = Role::Gesture {
+            gesture: 1,
+            hand: gesticam_core::gestures::Hand::Body,
+        };
+        let idx = pick(&s, other, 0, 0, &mut rng);
+        assert!((0..10).all(|i| idx.contains(&i) && !s.target(i, other)));
     }
 
     #[test]
@@ -2127,6 +2275,7 @@ mod tests {
             TrainConfig {
                 name: "round4".into(),
                 position_unit: PositionUnit::ShoulderWidth,
+                stroke_shift: Vec::new(),
                 ..off
             },
             TrainConfig::round4()
@@ -2143,6 +2292,7 @@ mod tests {
         assert_eq!(
             TrainConfig {
                 name: "round11".into(),
+                stroke_shift: Vec::new(),
                 ..TrainConfig::named("shoulder-width-units").unwrap()
             },
             TrainConfig::round11()
@@ -2512,12 +2662,31 @@ mod tests {
         assert_eq!((r4.gate, r4.train_interleave), (fixed_rate(9), 0));
         let r11 = TrainConfig::named("round11").unwrap();
         let r12 = TrainConfig::named("round12").unwrap();
+        let r15 = TrainConfig::named("round15").unwrap();
+        assert_eq!(
+            TrainConfig {
+                name: "round15".into(),
+                ..b.clone()
+            },
+            r15
+        );
+        let mut shift = vec![0; GESTURES];
+        shift[10] = 5;
+        assert_eq!(r15.stroke_shift, shift);
         assert_eq!(
             TrainConfig {
                 name: "round12".into(),
-                ..b.clone()
+                stroke_shift: Vec::new(),
+                ..r15.clone()
             },
             r12
+        );
+        assert_eq!(
+            TrainConfig {
+                name: "no-stroke-shift".into(),
+                ..r12.clone()
+            },
+            TrainConfig::named("no-stroke-shift").unwrap()
         );
         assert_eq!(
             TrainConfig {
@@ -2557,10 +2726,11 @@ mod tests {
         // training windows at one phase, run time at three: copies start 0, 3, 6 frames in
         assert_eq!((r7.gate.interleave, training_gate(&r7).interleave), (3, 1));
         assert_eq!([0, 1, 2].map(|k| r7.gate.copy_start(k)), [0, 3, 6]);
-        // round 6's il3 TOML is round7 (with round 11's label smoothing off and round 12's
-        // positions in shoulder widths: a field a TOML leaves out takes today's `better`)
+        // round 6's il3 TOML is round7 (with round 11's label smoothing off, round 12's
+        // positions in shoulder widths and round 15's shift off: a field a TOML leaves out
+        // takes today's `better`)
         let il3 = TrainConfig::from_toml(
-            "name = \"round7\"\nlabel_smoothing = 0.0\nposition_unit = \"shoulder-width\"\ntrain_interleave = 1\n[gate]\nlower = 0.0\nupper = 3.4028235e38\nidle_frames = 9\nmin_interval_frames = 9\ninterleave = 3\n",
+            "name = \"round7\"\nlabel_smoothing = 0.0\nposition_unit = \"shoulder-width\"\nstroke_shift = []\ntrain_interleave = 1\n[gate]\nlower = 0.0\nupper = 3.4028235e38\nidle_frames = 9\nmin_interval_frames = 9\ninterleave = 3\n",
         )
         .unwrap();
         assert_eq!(il3, r7);

@@ -423,6 +423,13 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
                 gesture_refractory_frames: core::array::from_fn(|g| {
                     if fixed { 0 } else { 3 * g as u32 }
                 }),
+                // the fixed-point run has a delay to take from: gestures 1 and 10 go out 2
+                // and 5 frames sooner
+                gesture_early_frames: core::array::from_fn(|g| match (fixed, g) {
+                    (true, 1) => 2,
+                    (true, 10) => 5,
+                    _ => 0,
+                }),
                 smoothing: if fixed { 0.0 } else { 0.5 },
                 peak_frames: 0,
             },
@@ -449,6 +456,7 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
             rule: [HandRule::Either; recog::GESTURES],
             delay_frames: 0,
             gesture_refractory_frames: [0; recog::GESTURES],
+            gesture_early_frames: [0; recog::GESTURES],
             smoothing: 0.0,
             peak_frames: 0,
         },

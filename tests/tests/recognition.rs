@@ -139,11 +139,14 @@ fn model_round_trip_and_refusals() {
         .as_object_mut()
         .unwrap()
         .remove("label_smoothing");
-    // and, from before round 12, on positions in shoulder widths
-    j.as_object_mut().unwrap()["config"]
-        .as_object_mut()
-        .unwrap()
-        .remove("position_unit");
+    // and, from before round 12, on positions in shoulder widths; from before round 15, with
+    // every gesture's labels at its action point (so no gesture's delay is shortened)
+    for field in ["position_unit", "stroke_shift"] {
+        j.as_object_mut().unwrap()["config"]
+            .as_object_mut()
+            .unwrap()
+            .remove(field);
+    }
     std::fs::write(&mj, j.to_string()).unwrap();
     let old = Model::load(&dir).unwrap();
     assert_eq!(old.manifest.config.label_smoothing, 0.0);
@@ -151,6 +154,26 @@ fn model_round_trip_and_refusals() {
         old.manifest.config.position_unit,
         PositionUnit::ShoulderWidth
     );
+    assert!(old.manifest.config.stroke_shift.is_empty());
+    assert_eq!(
+        old.manifest.decider().unwrap().gesture_early_frames,
+        [0; 12]
+    );
+    let mut shift = vec![0; 12];
+    shift[10] = 5;
+    j["config"]["stroke_shift"] = serde_json::json!(shift);
+    std::fs::write(&mj, j.to_string()).unwrap();
+    let shifted = Model::load(&dir).unwrap();
+    assert_eq!(
+        shifted.manifest.decider().unwrap().gesture_early_frames[10],
+        5,
+        "a shifted gesture's delay is shortened by its shift"
+    );
+    j.as_object_mut().unwrap()["config"]
+        .as_object_mut()
+        .unwrap()
+        .remove("stroke_shift");
+    std::fs::write(&mj, j.to_string()).unwrap();
     // a model trained in arm lengths converts skeleton sequences on the way in, and refuses a
     // sequence without limb lengths (a recording in shoulder widths), naming it
     j["config"]["position_unit"] = serde_json::json!("arm-length");

@@ -30,8 +30,9 @@ pub mod recog;
 
 /// Magic bytes of a vector file.
 pub const MAGIC: [u8; 4] = *b"GCVT";
-/// Format version of the vector file.
-pub const VERSION: u16 = 1;
+/// Format version of the vector file (2: the `gestures` group carries the decider's
+/// per-gesture early frames).
+pub const VERSION: u16 = 2;
 /// Header size in bytes.
 pub const HEADER_LEN: usize = 16;
 /// Record header size in bytes.
@@ -561,6 +562,7 @@ mod tests {
                 rule: [HandRule::Either; recog::GESTURES],
                 delay_frames: 0,
                 gesture_refractory_frames: [0; recog::GESTURES],
+                gesture_early_frames: [0; recog::GESTURES],
                 smoothing: 0.0,
                 peak_frames,
             },

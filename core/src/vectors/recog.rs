@@ -12,7 +12,8 @@
 //!   1 int16), gate (lower, upper f32; idle, min interval, interleave u32), standardisation (`FEATURES`
 //!   means, `FEATURES` reciprocal deviations), decider (`GESTURES` thresholds f32, refractory
 //!   u32, delay u32, use-phase u8, `GESTURES` hand-rule bytes, `GESTURES` per-gesture refractory
-//!   u32, smoothing f32; peak picking is not carried: encoding a decider with `peak_frames`
+//!   u32, `GESTURES` per-gesture early frames u32, smoothing f32; peak picking is not carried:
+//!   encoding a decider with `peak_frames`
 //!   other than 0 fails with `BadInput`), the ensemble size `e` (u8, 1 to [`MAX_ENSEMBLE`]), `m` u32 networks
 //!   each `(role kind u8, gesture u8, hand u8, blob)` — role-major: each run of `e` consecutive
 //!   networks is one role's ensemble ([`crate::mlp::Mean`]) and must name one role — then `t`
@@ -160,6 +161,9 @@ pub fn encode_gestures(
     for &f in &s.decider.gesture_refractory_frames {
         w.u32(f)?;
     }
+    for &f in &s.decider.gesture_early_frames {
+        w.u32(f)?;
+    }
     w.f32s(&[s.decider.smoothing])?;
     w.u8(s.ensemble)?;
     w.u32(nets.len() as u32)?;
@@ -305,6 +309,10 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
     for x in gesture_refractory_frames.iter_mut() {
         *x = r.u32()?;
     }
+    let mut gesture_early_frames = [0u32; GESTURES];
+    for x in gesture_early_frames.iter_mut() {
+        *x = r.u32()?;
+    }
     let [smoothing] = r.f32s::<1>()?;
     let ensemble = r.u8()?;
     if ensemble == 0 || usize::from(ensemble) > MAX_ENSEMBLE {
@@ -347,6 +355,7 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
                 rule,
                 delay_frames,
                 gesture_refractory_frames,
+                gesture_early_frames,
                 smoothing,
                 peak_frames: 0,
             },
