@@ -1,83 +1,84 @@
 #!/usr/bin/env python3
 """Where MSRC-12 puts a gesture's action point within repeated movements.
 
-Usage: scripts/beats_before_tags.py [--msrc12 DIR] [--subjects 1-10] GESTURE [GESTURE ...]
+Usage: scripts/beats_before_tags.py RECORDINGS_DIR GESTURE [GESTURE ...]
 
-For each gesture (MSRC-12 number, 11 = G11 beat both) it reads every sequence of that gesture
-(`P*_<g>_pNN.csv.gz` and `P*_<g>A_pNN.csv.gz`) and its tags, takes the mean height of both
-hands over the shoulder centre per frame (5-frame box filter), and finds its local maxima (the
-highest frame within 8 frames either side; frames without a skeleton skipped). Per tag it
-counts the maxima in the 45 frames before it (to 3 after) and in the 45 after, and the offset of
-the last maximum at or before it. A gesture tagged at the last of several beats has maxima
-before its tags and few after. Standard library only (the tag-to-frame rule of
-../shared/README.md).
+RECORDINGS_DIR holds `.gcrec` recordings with all 42 features, as written by
+`gesticam export-recording --msrc12 DIR --subjects 1-10 --out RECORDINGS_DIR` (the project's own
+MSRC-12 loader: its gaps and its tag frames). For each gesture (MSRC-12 number, 11 = G11 beat
+both) and every recording with tags of it, the script takes the mean height of both hands over
+the shoulder centre in the torso frame (features 11 and 14, the hands' `up` components), box-
+filtered over 5 frames, and finds its local maxima (the highest frame within 8 frames either
+side; gap frames are never maxima). Per tag it counts the maxima in the 45 frames before it (to
+3 after) and in the 45 after, and the offset of the last maximum at or before it. A gesture
+tagged at the last of several beats has maxima before its tags and few after. Standard library
+only.
 """
-import argparse
 import glob
-import gzip
 import os
 import statistics as st
 import sys
 
-
-def subjects(spec):
-    out = set()
-    for part in spec.split(","):
-        a, _, b = part.partition("-")
-        out.update(range(int(a), int(b or a) + 1))
-    return out
+UP = (11, 14)  # left, right hand `up` (features 9..15: left, right hand (forward, left, up))
 
 
-def tag_frames(path, stamps):
-    frames = []
+def read(path):
+    """Frames (mean hand height or None for a gap) and tags [(frame, gesture number)]."""
+    frames, tags = [], []
     with open(path) as f:
-        lines = f.read().split("\n")[1:]
-    for line in lines:
-        if not line.strip():
-            continue
-        tick = int(line.split(";")[0])
-        t_ms = (tick * 1000 + 49875 // 2) // 49875
-        frames.append(min(range(len(stamps)), key=lambda i: abs(stamps[i] - t_ms)))
-    return frames
+        for line in f:
+            p = line.split("#")[0].split()
+            if not p:
+                continue
+            if p[0] == "features" and p[1] != "42":
+                raise SystemExit(f"{path}: {p[1]} features; export with --features 42")
+            if p[0] == "f":
+                frames.append(None if p[1] == "-" else sum(float(p[1 + k]) for k in UP) / 2)
+            elif p[0] == "tag":
+                tags.append((int(p[1]), int(p[2].lstrip("G"))))
+    return frames, tags
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--msrc12", default=os.path.join(os.environ.get("GESTICAM_DATA", "../shared/data"), "msrc12"))
-    ap.add_argument("--subjects", default="1-10")
-    ap.add_argument("gestures", nargs="+", type=int)
-    a = ap.parse_args()
-    keep = subjects(a.subjects)
-    for g in a.gestures:
-        files = sorted(glob.glob(f"{a.msrc12}/P*_{g}_p*.csv*") + glob.glob(f"{a.msrc12}/P*_{g}A_p*.csv*"))
-        files = [f for f in files if int(f.split("_p")[-1].split(".")[0]) in keep]
-        if not files:
-            print(f"no sequences of G{g} in {a.msrc12}", file=sys.stderr)
-            return 2
-        before, after, last = [], [], []
-        for path in files:
-            opener = gzip.open if path.endswith(".gz") else open
-            with opener(path, "rt") as f:
-                rows = [list(map(float, line.split())) for line in f if line.strip()]
-            stamps = [r[0] for r in rows]
-            tags = tag_frames(path.split(".csv")[0] + ".tagstream", stamps)
-            joint = lambda r, j, k: r[1 + 4 * j + k]
-            ok = [any(joint(r, 2, k) != 0.0 for k in range(3)) for r in rows]
-            h = [(joint(r, 7, 1) + joint(r, 11, 1)) / 2 - joint(r, 2, 1) for r in rows]
-            n = len(h)
-            sm = [sum(h[max(0, i - 2):i + 3]) / len(h[max(0, i - 2):i + 3]) for i in range(n)]
-            peaks = [i for i in range(8, n - 8) if ok[i] and sm[i] == max(sm[i - 8:i + 9])]
-            for t in tags:
+    if len(sys.argv) < 3:
+        print(__doc__.split("\n\n")[1], file=sys.stderr)
+        return 2
+    files = sorted(glob.glob(os.path.join(sys.argv[1], "*.gcrec")))
+    if not files:
+        print(f"no .gcrec recordings in {sys.argv[1]}", file=sys.stderr)
+        return 2
+    data = [read(p) for p in files]
+    for g in map(int, sys.argv[2:]):
+        before, after, last, nseq = [], [], [], 0
+        for frames, tags in data:
+            ts = [t for t, tg in tags if tg == g]
+            if not ts:
+                continue
+            nseq += 1
+            n = len(frames)
+            sm = []
+            for i in range(n):
+                w = [v for v in frames[max(0, i - 2):i + 3] if v is not None]
+                sm.append(sum(w) / len(w) if frames[i] is not None else None)
+            peaks = [
+                i for i in range(8, n - 8)
+                if sm[i] is not None and sm[i] == max(v for v in sm[i - 8:i + 9] if v is not None)
+            ]
+            for t in ts:
                 b = [p for p in peaks if t - 45 <= p <= t + 3]
                 before.append(len(b))
                 after.append(sum(1 for p in peaks if t + 3 < p <= t + 45))
                 if b:
                     last.append(b[-1] - t)
+        if not before:
+            print(f"no tags of G{g} in {sys.argv[1]}", file=sys.stderr)
+            return 2
         share = sum(1 for x in before if x >= 2) / len(before)
         print(
-            f"G{g}: {len(before)} tags in {len(files)} sequences; maxima in [t-45, t+3]: mean "
+            f"G{g}: {len(before)} tags in {nseq} recordings; maxima in [t-45, t+3]: mean "
             f"{st.mean(before):.2f} ({share:.0%} of tags with 2 or more); in (t+3, t+45]: mean "
-            f"{st.mean(after):.2f}; last maximum at or before the tag: median {st.median(last):+.0f} frames"
+            f"{st.mean(after):.2f}; last maximum at or before the tag: median "
+            f"{st.median(last) if last else float('nan'):+.0f} frames"
         )
     return 0
 

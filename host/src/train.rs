@@ -859,31 +859,41 @@ pub fn label(seq: &Sequence, cfg: &TrainConfig) -> Labels {
         soft: vec![None; n],
     };
     let mut starts = Vec::new();
-    // the frame the stroke labels are centred on: the action point, or later (stroke_shift)
-    let centre = |t: &crate::features::TagFrame| -> usize {
-        t.frame
-            + cfg
-                .stroke_shift
-                .get(t.gesture as usize)
-                .map_or(0, |&s| s as usize)
+    // the frames a stroke labels around `centre`, within the sequence
+    let span = |centre: usize| {
+        (
+            centre.saturating_sub(cfg.stroke_before),
+            (centre + cfg.stroke_after).min(n.saturating_sub(1)),
+        )
+    };
+    // the gesture's own labels sit `stroke_shift` frames after the action point
+    let own_span = |t: &crate::features::TagFrame| {
+        span(
+            t.frame
+                + cfg
+                    .stroke_shift
+                    .get(usize::from(t.gesture))
+                    .map_or(0, |&s| s as usize),
+        )
     };
     for t in &seq.tags {
-        let a = t.frame.saturating_sub(cfg.stroke_before);
-        let b = (t.frame + cfg.stroke_after).min(n.saturating_sub(1));
-        for s in l.stroke.iter_mut().take(b + 1).skip(a) {
-            *s = Some(t.gesture);
-        }
+        let (a, b) = span(t.frame);
+        l.stroke
+            .iter_mut()
+            .take(b + 1)
+            .skip(a)
+            .for_each(|s| *s = Some(t.gesture));
         starts.push((a, b));
-        let a = centre(t).saturating_sub(cfg.stroke_before);
-        let b = (centre(t) + cfg.stroke_after).min(n.saturating_sub(1));
-        for s in l.own.iter_mut().take(b + 1).skip(a) {
-            *s = Some(t.gesture);
-        }
+        let (a, b) = own_span(t);
+        l.own
+            .iter_mut()
+            .take(b + 1)
+            .skip(a)
+            .for_each(|s| *s = Some(t.gesture));
     }
     let m = cfg.soft_margin;
     for t in &seq.tags {
-        let a = centre(t).saturating_sub(cfg.stroke_before);
-        let b = centre(t) + cfg.stroke_after;
+        let (a, b) = own_span(t);
         let lo = a.saturating_sub(m);
         for k in lo..(b + m + 1).min(n) {
             let d = if k < a { a - k } else { k.saturating_sub(b) };
