@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Cargo runner for thumbv7em-none-eabihf: prints the firmware's flash and static RAM, then boots
-# it on QEMU's mps2-an386 (Cortex-M4F) with the vector file loaded at 0x21000000, counting
+# it on QEMU's mps2-an386 (Cortex-M4F) with the vector file's length (u32) at 0x21000000 and the
+# file at 0x21000010, counting
 # instructions deterministically (-icount shift=0). Exit status is the firmware's:
 # 0 identical, 2 mismatch, 3 hard fault, 4 bad vector file, 1 panic, 124 timeout.
 # GESTICAM_VECTORS overrides the vector file (default: tests/vectors/core.gcv).
@@ -20,5 +21,6 @@ fi
 exec timeout 120 qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nographic -monitor none \
   -serial none -semihosting-config enable=on,target=native \
   -icount shift=0,align=off,sleep=off \
-  -device loader,file="$vectors",addr=0x21000000 \
+  -device loader,addr=0x21000000,data="$(stat -c %s "$vectors")",data-len=4 \
+  -device loader,file="$vectors",addr=0x21000010 \
   -kernel "$elf" "$@"

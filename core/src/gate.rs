@@ -25,58 +25,6 @@ pub struct GateConfig {
     /// Never emit more often than every this many frames (default 1; with `lower = 0` and a
     /// large `upper` this turns the gate into fixed-rate subsampling).
     pub min_interval_frames: u32,
-    /// Staggered copies of the gate the recogniser runs, 1 to
-    /// [`MAX_INTERLEAVE`] (default 1). Copy `k` starts [`GateConfig::copy_start`]
-    /// `= k · max(1, min_interval_frames / interleave)` frames into every run of poses (after
-    /// the stream's first pose and after every gap), each feeds its own window: with
-    /// fixed-rate gating every `n` frames and `n` copies, a window of `K` poses `n` frames apart
-    /// ends at every frame; with `n / m` copies (`m` dividing `n`), at every `m`-th frame. The
-    /// gate itself ignores this field.
-    #[serde(default = "one")]
-    pub interleave: u32,
-}
-
-/// Most staggered gate copies.
-pub const MAX_INTERLEAVE: usize = 8;
-
-fn one() -> u32 {
-    1
-}
-
-/// Where a stream is within its current run of poses (the frames since the stream's first
-/// pose or since the last gap), which staggered gate copies start from
-/// ([`GateConfig::copy_start`]). The recogniser and the host's training windows share it
-/// (through `gestures::GatedWindows`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct RunClock {
-    /// Frames since the current run's first pose (`None` between runs).
-    into: Option<u32>,
-}
-
-impl RunClock {
-    /// The stream's next frame: `pose` is true for a usable (present, finite) pose, which
-    /// continues the run or starts one; a gap ends the run. Returns the frames since the run's
-    /// first pose (0 on a gap and on a run's first pose).
-    pub fn step(&mut self, pose: bool) -> u32 {
-        if !pose {
-            self.into = None;
-            return 0;
-        }
-        let n = self.into.map_or(0, |n| n.saturating_add(1));
-        self.into = Some(n);
-        n
-    }
-}
-
-impl GateConfig {
-    /// Frames into a run of poses at which staggered copy `k` starts: `k · max(1,
-    /// min_interval_frames / interleave)` (integer division), so the copies of a fixed-rate
-    /// gate are spread evenly over its interval, and copies of a gate with `interleave ≥
-    /// min_interval_frames` start on consecutive frames.
-    pub fn copy_start(&self, k: usize) -> usize {
-        let step = (self.min_interval_frames / self.interleave.max(1)).max(1);
-        k.saturating_mul(step as usize)
-    }
 }
 
 impl Default for GateConfig {
@@ -86,7 +34,6 @@ impl Default for GateConfig {
             upper: 3.0,
             idle_frames: 8,
             min_interval_frames: 1,
-            interleave: 1,
         }
     }
 }
@@ -100,8 +47,6 @@ pub enum GateError {
     Thresholds,
     /// `min_interval_frames` is zero.
     Interval,
-    /// `interleave` is 0 or above [`MAX_INTERLEAVE`].
-    Interleave,
 }
 
 impl fmt::Display for GateError {
@@ -109,9 +54,6 @@ impl fmt::Display for GateError {
         match self {
             GateError::Thresholds => write!(f, "gate thresholds must satisfy 0 <= lower <= upper"),
             GateError::Interval => write!(f, "gate min_interval_frames must be at least 1"),
-            GateError::Interleave => {
-                write!(f, "gate interleave must be 1 to {MAX_INTERLEAVE}")
-            }
         }
     }
 }
@@ -151,9 +93,6 @@ impl<const F: usize> Gate<F> {
         }
         if cfg.min_interval_frames == 0 {
             return Err(GateError::Interval);
-        }
-        if cfg.interleave == 0 || cfg.interleave as usize > MAX_INTERLEAVE {
-            return Err(GateError::Interleave);
         }
         Ok(Gate {
             cfg,
@@ -229,21 +168,12 @@ impl<const F: usize> Gate<F> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn run_clock_counts_from_each_runs_first_pose() {
-        let mut c = RunClock::default();
-        let poses = [false, false, true, true, true, false, true, true];
-        let got: [u32; 8] = poses.map(|p| c.step(p));
-        assert_eq!(got, [0, 0, 0, 1, 2, 0, 0, 1]);
-    }
-
     fn cfg() -> GateConfig {
         GateConfig {
             lower: 0.1,
             upper: 1.0,
             idle_frames: 5,
             min_interval_frames: 1,
-            interleave: 1,
         }
     }
 
@@ -294,15 +224,11 @@ mod tests {
         let mut c = cfg();
         c.min_interval_frames = 0;
         assert_eq!(Gate::<2>::new(c).unwrap_err(), GateError::Interval);
-        let mut c = cfg();
-        c.interleave = 9;
-        assert_eq!(Gate::<2>::new(c).unwrap_err(), GateError::Interleave);
         let mut g = Gate::<1>::new(GateConfig {
             lower: 0.0,
             upper: f32::INFINITY,
             idle_frames: 100,
             min_interval_frames: 3,
-            interleave: 1,
         })
         .unwrap();
         let d: std::vec::Vec<_> = (0..7).map(|k| g.push(&[k as f32])).collect();

@@ -10,12 +10,10 @@
 //!
 //! Guarantees:
 //! - Causal: the output at frame `t` depends only on poses `≤ t`.
-//! - With `interleave = c`, `c` staggered gate copies ([`GatedWindows`], which the host's
-//!   training windows run too; copy `k` starts
-//!   `GateConfig::copy_start(k)` frames into every run of poses — from the stream's first pose
-//!   and again after every gap; until then it counts the frames as gap) feed `c` windows; the
-//!   networks score whichever window a pose was just emitted into, so with fixed-rate gating every `n` frames a window of `K` poses `n`
-//!   frames apart ends at every frame (`c = n`) or every `n / c`-th frame.
+//! - One gate feeds one window ([`GatedWindow`], which the host's training windows run too):
+//!   the networks score the window each time a pose is emitted into it once it holds `K`
+//!   poses, so with fixed-rate gating every `n` frames a window of `K` poses `n` frames apart
+//!   is scored every `n`-th frame.
 //! - [`Recognizer::push`] is O(networks · parameters), allocates nothing and never panics. A
 //!   missing pose (`None`) or one holding NaN/∞ is a gap: the networks are not run, their last
 //!   outputs are cleared to 0 and no event is emitted on that frame.
@@ -31,7 +29,7 @@
 //!   and right-hand networks (both hands must agree, e.g. attention = both hands waving hello);
 //!   [`HandRule::Either`] takes the maximum. Whole-body networks ([`Hand::Body`]) score directly.
 
-use crate::gate::{Decision, Gate, GateConfig, GateError, MAX_INTERLEAVE, RunClock};
+use crate::gate::{Decision, Gate, GateConfig, GateError};
 use crate::mlp::Network;
 use core::fmt;
 
@@ -117,95 +115,50 @@ impl<const F: usize, const K: usize> Window<F, K> {
     }
 }
 
-/// The staggered gate copies and their windows: what turns a stream of standardised poses into
-/// network inputs. The [`Recognizer`] runs one with `C = MAX_INTERLEAVE`; the host cuts its
-/// training windows with the same code (with a capacity `C` of its own, since training may cut
-/// windows at more phases than the recogniser runs).
-///
-/// Copy `k` of `gate.interleave` starts [`GateConfig::copy_start`]`(k)` frames into every run
-/// of poses (from the stream's first pose and again after every gap; until then it counts the
-/// frames as gap), so the copies stay staggered after leading or long gaps.
+/// The gate and its window: what turns a stream of standardised poses into network inputs.
+/// The [`Recognizer`] runs one; the host cuts its training windows with the same code, so a
+/// training window is exactly a window the recogniser scores.
 #[derive(Clone, Debug)]
-pub struct GatedWindows<const F: usize, const K: usize, const C: usize> {
-    gates: [Gate<F>; C],
-    windows: [Window<F, K>; C],
-    copies: usize,
-    starts: [usize; C],
-    /// The current run of poses; copy `k` waits `starts[k]` frames into it.
-    run: RunClock,
+pub struct GatedWindow<const F: usize, const K: usize> {
+    gate: Gate<F>,
+    window: Window<F, K>,
 }
 
-impl<const F: usize, const K: usize, const C: usize> GatedWindows<F, K, C> {
-    /// `gate.interleave` copies of the gate; the gate's thresholds and interval are checked as
-    /// [`Gate::new`] checks them, then `interleave` must be 1 to `C`.
+impl<const F: usize, const K: usize> GatedWindow<F, K> {
+    /// A gate checked as [`Gate::new`] checks it, and an empty window.
     pub fn new(gate: GateConfig) -> Result<Self, GateError> {
-        let one = Gate::new(GateConfig {
-            interleave: 1,
-            ..gate
-        })?;
-        if gate.interleave == 0 || gate.interleave as usize > C {
-            return Err(GateError::Interleave);
-        }
-        Ok(GatedWindows {
-            gates: core::array::from_fn(|_| one.clone()),
-            windows: core::array::from_fn(|_| Window::default()),
-            copies: gate.interleave as usize,
-            starts: core::array::from_fn(|k| gate.copy_start(k)),
-            run: RunClock::default(),
+        Ok(GatedWindow {
+            gate: Gate::new(gate)?,
+            window: Window::default(),
         })
     }
 
-    /// The stream's next frame: a standardised pose, or `None` when there is none. Each
-    /// running copy offers the pose to its gate; a copy whose gate emits it appends it to its
-    /// window, and when that window is full `emitted` gets its network input (`I = F·K`,
-    /// checked at compile time). Returns the frame's gate decision: the first running copy's,
-    /// or [`Decision::Emit`] when any copy emitted; [`Decision::Gap`] without a pose. A pose
-    /// holding NaN/∞ ends the run like a gap ([`Decision::NonFinite`]).
+    /// The stream's next frame: a standardised pose, or `None` when there is none. The gate
+    /// decides; an emitted pose is appended to the window, and when the window is full
+    /// `emitted` gets its network input (`I = F·K`, checked at compile time). Returns the
+    /// gate's decision ([`Decision::Gap`] without a pose, [`Decision::NonFinite`] for a pose
+    /// holding NaN/∞, which the gate treats as a gap).
     pub fn push<const I: usize>(
         &mut self,
         pose: Option<&[f32; F]>,
         mut emitted: impl FnMut(&[f32; I]),
     ) -> Decision {
-        let copies = self.copies;
         let Some(z) = pose else {
-            self.run.step(false);
-            for g in self.gates.iter_mut().take(copies) {
-                g.gap();
-            }
-            return Decision::Gap;
+            return self.gate.gap();
         };
-        let into_run = self.run.step(z.iter().all(|v| v.is_finite())) as usize;
-        let mut decision = Decision::Gap;
-        let mut first = true;
-        for ((g, w), &start) in self
-            .gates
-            .iter_mut()
-            .zip(self.windows.iter_mut())
-            .zip(&self.starts)
-            .take(copies)
-        {
-            if into_run < start {
-                g.gap();
-                continue;
-            }
-            let d = g.push(z);
-            if first || d == Decision::Emit {
-                decision = d;
-                first = false;
-            }
-            if d == Decision::Emit {
-                w.push(z);
-                if w.is_full() {
-                    emitted(&w.input());
-                }
+        let d = self.gate.push(z);
+        if d == Decision::Emit {
+            self.window.push(z);
+            if self.window.is_full() {
+                emitted(&self.window.input());
             }
         }
-        decision
+        d
     }
 
-    /// True when any copy's window holds `K` poses.
+    /// True when the window holds `K` poses.
     pub fn ready(&self) -> bool {
-        self.windows.iter().take(self.copies).any(|w| w.is_full())
+        self.window.is_full()
     }
 }
 
@@ -278,14 +231,6 @@ pub struct DeciderConfig<const G: usize> {
     /// frame, restarted after every gap. `a = 0` is off; values are clamped to `[0, 0.99]`
     /// and NaN counts as 0.
     pub smoothing: f32,
-    /// Peak picking: 0 (off) decides an event on the first frame its gesture's score reaches
-    /// the threshold. `n > 0` waits for the score's peak: from that crossing on, the decision
-    /// is taken on the first frame the gesture's (smoothed) score falls below its running
-    /// maximum, at the latest `n` frames after the crossing, or on a gap; the event is then
-    /// emitted `delay_frames` later, so it is still causal with a delay of at most
-    /// `n + delay_frames` frames. Re-arming and the refractory periods count from the crossing,
-    /// and no other event is decided while one waits for its peak.
-    pub peak_frames: u32,
 }
 
 /// One recognised gesture.
@@ -313,9 +258,6 @@ pub struct Decider<const G: usize> {
     smoothed: Option<([f32; G], f32, f32)>,
     /// `cfg.smoothing` made usable once: clamped to `[0, 0.99]`, NaN or infinite = 0 (off).
     smoothing: f32,
-    /// A crossing waiting for its peak (peak picking): gesture, highest score so far, frames
-    /// since the crossing.
-    peak: Option<(u8, f32, u32)>,
 }
 
 fn nan_to_zero(x: f32) -> f32 {
@@ -333,7 +275,6 @@ impl<const G: usize> Decider<G> {
             frame: 0,
             pending: None,
             smoothed: None,
-            peak: None,
             smoothing: if cfg.smoothing.is_finite() {
                 cfg.smoothing.clamp(0.0, 0.99)
             } else {
@@ -390,12 +331,7 @@ impl<const G: usize> Decider<G> {
         }
         let Some((raw, prep, retr)) = scores else {
             self.smoothed = None;
-            // a gap ends the wait for a peak: the best score so far is the event
-            return self.peak.take().map(|(gesture, score, _)| Event {
-                frame,
-                gesture,
-                score,
-            });
+            return None;
         };
         let a = self.smoothing;
         let mix = |old: f32, new: f32| a * old + (1.0 - a) * nan_to_zero(new);
@@ -425,20 +361,6 @@ impl<const G: usize> Decider<G> {
                 best = Some((g, s));
             }
         }
-        if let Some((g, top, waited)) = self.peak {
-            let s = scores.get(usize::from(g)).copied().map_or(0.0, nan_to_zero);
-            let waited = waited.saturating_add(1);
-            if s < top || waited >= self.cfg.peak_frames {
-                self.peak = None;
-                return Some(Event {
-                    frame,
-                    gesture: g,
-                    score: top.max(s),
-                });
-            }
-            self.peak = Some((g, s, waited));
-            return None;
-        }
         let (g, s) = best?;
         if self.cfg.use_phase && nan_to_zero(prep).max(nan_to_zero(retr)) >= s {
             return None;
@@ -460,10 +382,6 @@ impl<const G: usize> Decider<G> {
                 *t = 0;
             }
             self.since = 0;
-            if self.cfg.peak_frames > 0 {
-                self.peak = Some((g as u8, s, 0));
-                return None;
-            }
             return Some(Event {
                 frame,
                 gesture: g as u8,
@@ -534,7 +452,7 @@ pub struct Recognizer<
     Net,
 > {
     norm: PoseNorm<F>,
-    windows: GatedWindows<F, K, MAX_INTERLEAVE>,
+    windows: GatedWindow<F, K>,
     nets: &'a [Net],
     roles: &'a [Role],
     outputs: [f32; N],
@@ -585,7 +503,7 @@ where
         }
         Ok(Recognizer {
             norm,
-            windows: GatedWindows::new(gate).map_err(RecognizerError::Gate)?,
+            windows: GatedWindow::new(gate).map_err(RecognizerError::Gate)?,
             nets,
             roles,
             outputs: [0.0; N],
@@ -695,42 +613,7 @@ mod tests {
             gesture_refractory_frames: [0; 2],
             gesture_early_frames: [0; 2],
             smoothing: 0.0,
-            peak_frames: 0,
         }
-    }
-
-    #[test]
-    fn peak_picking_decides_at_the_peak_within_the_bound() {
-        let run = |peak_frames: u32, delay_frames: u32, seq: &[Option<[f32; 2]>]| {
-            let mut d = Decider::new(DeciderConfig {
-                peak_frames,
-                delay_frames,
-                refractory_frames: 0,
-                ..decider(false)
-            });
-            seq.iter()
-                .filter_map(|x| d.step(x.as_ref().map(|x| (x, 0.0, 0.0))))
-                .map(|e| (e.frame, e.gesture, e.score))
-                .collect::<std::vec::Vec<_>>()
-        };
-        let s = |a: f32| Some([a, 0.0]);
-        // crossing at 1, rising to 0.9 at 3, falling at 4: decided at 4 with the peak's score
-        let rise = [s(0.1), s(0.6), s(0.7), s(0.9), s(0.8), s(0.2), s(0.1)];
-        assert_eq!(run(10, 0, &rise), [(4, 0, 0.9)]);
-        assert_eq!(run(10, 2, &rise), [(6, 0, 0.9)], "the delay comes on top");
-        // off: the crossing itself; a bound of 2 frames: decided 2 frames after the crossing
-        assert_eq!(run(0, 0, &rise), [(1, 0, 0.6)]);
-        assert_eq!(run(2, 0, &rise), [(3, 0, 0.9)]);
-        // a level score waits for the bound; a gap ends the wait (the event follows the gap)
-        let level = [s(0.9), s(0.9), s(0.9), s(0.9), s(0.9), s(0.9)];
-        assert_eq!(run(3, 0, &level), [(3, 0, 0.9)]);
-        let gap = [s(0.6), s(0.7), None, s(0.1)];
-        assert_eq!(run(10, 0, &gap), [(3, 0, 0.7)]);
-        // nothing else is decided while an event waits; NaN scores count as 0 and end it
-        let other = [s(0.6), Some([0.7, 0.95]), Some([0.1, 0.95]), s(0.1)];
-        assert_eq!(run(10, 0, &other), [(2, 0, 0.7)]);
-        let nan = [s(0.6), s(f32::NAN), s(0.1)];
-        assert_eq!(run(10, 0, &nan), [(1, 0, 0.6)]);
     }
 
     #[test]
@@ -892,115 +775,26 @@ mod tests {
         }
     }
 
-    /// A fixed-rate gate every 9 frames in `copies` staggered copies.
-    fn nine_frame_gate(copies: u32) -> GateConfig {
+    /// A fixed-rate gate every 9 frames.
+    fn nine_frame_gate() -> GateConfig {
         GateConfig {
             lower: 0.0,
             upper: f32::MAX,
             idle_frames: 9,
             min_interval_frames: 9,
-            interleave: copies,
         }
-    }
-
-    /// Pushes 27 poses into `r` and returns the frames on which its counting network ran.
-    fn scored_frames(r: &mut Recognizer<4, 1, 4, 2, 8, Counter>, net: &Counter) -> [bool; 27] {
-        core::array::from_fn(|t| {
-            let before = net.0.get();
-            r.push(Some(&[t as f32, 0.0, 0.0, 0.0]));
-            net.0.get() > before
-        })
     }
 
     #[test]
-    fn staggered_copies_spread_over_the_gate_interval() {
-        // frames at which the networks run, for a fixed-rate gate every 9 frames in `c` copies
-        let scored = |c: u32| {
-            let nets = [Counter(core::cell::Cell::new(0))];
-            let roles = [Role::Preparation];
-            let mut r = Recognizer::<4, 1, 4, 2, 8, Counter>::new(
-                PoseNorm::IDENTITY,
-                nine_frame_gate(c),
-                &nets,
-                &roles,
-                decider(false),
-            )
-            .unwrap();
-            scored_frames(&mut r, &nets[0])
-        };
-        let every = |n: usize| core::array::from_fn::<bool, 27, _>(|t| t % n == 0);
-        assert_eq!(scored(1), every(9));
-        assert_eq!(scored(3), every(3));
-        // 9 copies would exceed MAX_INTERLEAVE; 8 copies start on consecutive frames
-        let eight = scored(8);
-        assert!((0..27).all(|t| eight[t] == (t % 9 != 8)));
-        let g = GateConfig {
-            min_interval_frames: 1,
-            interleave: 3,
-            ..GateConfig::default()
-        };
-        assert_eq!(
-            [g.copy_start(0), g.copy_start(1), g.copy_start(2)],
-            [0, 1, 2]
-        );
-    }
-
-    #[test]
-    fn gated_windows_run_more_copies_than_the_recogniser_when_their_capacity_allows() {
-        // 9 copies of the 9-frame gate (training windows at every phase): a window of 2 poses
-        // 9 frames apart ends at every frame from frame 9 on, each the pose 9 frames back and
-        // the current one; the recogniser's capacity (MAX_INTERLEAVE = 8) refuses 9
-        let mut gw = GatedWindows::<1, 2, 16>::new(nine_frame_gate(9)).unwrap();
-        let mut got = [[f32::NAN; 2]; 27];
-        for (t, slot) in got.iter_mut().enumerate() {
-            let d = gw.push(Some(&[t as f32]), |x: &[f32; 2]| *slot = *x);
-            assert_eq!(
-                d,
-                Decision::Emit,
-                "frame {t}: every frame starts or continues a copy"
-            );
-            assert_eq!(gw.ready(), t >= 9, "frame {t}");
-        }
-        for (t, x) in got.iter().enumerate() {
-            if t < 9 {
-                assert!(x[0].is_nan(), "frame {t}: no window full yet");
-            } else {
-                assert_eq!(*x, [(t - 9) as f32, t as f32]);
-            }
-        }
-        // a gap: no window and Gap
-        assert_eq!(
-            gw.push(None, |_: &[f32; 2]| panic!("no window on a gap")),
-            Decision::Gap
-        );
-        for cap_err in [
-            GatedWindows::<1, 2, MAX_INTERLEAVE>::new(nine_frame_gate(9)).err(),
-            GatedWindows::<1, 2, 16>::new(nine_frame_gate(17)).err(),
-            GatedWindows::<1, 2, 16>::new(nine_frame_gate(0)).err(),
-        ] {
-            assert_eq!(cap_err, Some(GateError::Interleave));
-        }
-        let bad = GateConfig {
-            min_interval_frames: 0,
-            ..nine_frame_gate(0)
-        };
-        // the gate's own checks come first, as in Gate::new
-        assert_eq!(
-            GatedWindows::<1, 2, 16>::new(bad).err(),
-            Some(GateError::Interval)
-        );
-    }
-
-    #[test]
-    fn staggered_copies_stay_staggered_after_leading_and_long_gaps() {
-        // a 9-frame gate in 3 copies over 20 gap frames (as every MSRC-12 recording begins),
-        // 27 poses, a 12-frame gap (NaN poses), 27 poses: in every run the networks run on
-        // every 3rd pose from the run's first, not on every 9th (copies in step)
+    fn a_fixed_rate_window_is_scored_every_ninth_frame_and_restarts_after_gaps() {
+        // 20 gap frames (as every MSRC-12 recording begins), 27 poses, a 12-frame run of NaN
+        // poses, 27 poses: the networks run at the 9-frame gate's emissions once the window of
+        // one pose is full, counted from each run's first pose
         let nets = [Counter(core::cell::Cell::new(0))];
         let roles = [Role::Preparation];
         let mut r = Recognizer::<4, 1, 4, 2, 8, Counter>::new(
             PoseNorm::IDENTITY,
-            nine_frame_gate(3),
+            nine_frame_gate(),
             &nets,
             &roles,
             decider(false),
@@ -1009,13 +803,48 @@ mod tests {
         for _ in 0..20 {
             r.push(None);
         }
-        let first = scored_frames(&mut r, &nets[0]);
+        let scored = |r: &mut Recognizer<4, 1, 4, 2, 8, Counter>| -> [bool; 27] {
+            core::array::from_fn(|t| {
+                let before = nets[0].0.get();
+                r.push(Some(&[t as f32, 0.0, 0.0, 0.0]));
+                nets[0].0.get() > before
+            })
+        };
+        let first = scored(&mut r);
         for _ in 0..12 {
             r.push(Some(&[f32::NAN; 4]));
         }
-        let runs = [first, scored_frames(&mut r, &nets[0])];
-        let every3 = core::array::from_fn::<bool, 27, _>(|t| t % 3 == 0);
-        assert_eq!(runs, [every3, every3]);
+        let second = scored(&mut r);
+        let every9 = core::array::from_fn::<bool, 27, _>(|t| t % 9 == 0);
+        assert_eq!(first, every9);
+        // after 12 NaN frames the idle period has passed: the first pose is emitted at once
+        assert_eq!(second, every9);
+    }
+
+    #[test]
+    fn gated_window_gives_windows_of_emitted_poses() {
+        // a window of 2 poses 9 frames apart: full from the second emission (frame 9) on,
+        // each the previous emitted pose and the current one
+        let mut gw = GatedWindow::<1, 2>::new(nine_frame_gate()).unwrap();
+        let mut got = std::vec::Vec::new();
+        for t in 0..27 {
+            let d = gw.push(Some(&[t as f32]), |x: &[f32; 2]| got.push((t, *x)));
+            assert_eq!(d == Decision::Emit, t % 9 == 0, "frame {t}");
+            assert_eq!(gw.ready(), t >= 9, "frame {t}");
+        }
+        assert_eq!(got, [(9, [0.0, 9.0]), (18, [9.0, 18.0])]);
+        assert_eq!(
+            gw.push(None, |_: &[f32; 2]| panic!("no window on a gap")),
+            Decision::Gap
+        );
+        let bad = GateConfig {
+            min_interval_frames: 0,
+            ..nine_frame_gate()
+        };
+        assert_eq!(
+            GatedWindow::<1, 2>::new(bad).err(),
+            Some(GateError::Interval)
+        );
     }
 
     #[test]
@@ -1043,7 +872,6 @@ mod tests {
             upper: f32::INFINITY,
             idle_frames: 1,
             min_interval_frames: 1,
-            interleave: 1,
         };
         let mut r = Recognizer::<4, 1, 4, 2, 8, Probe>::new(
             PoseNorm::IDENTITY,

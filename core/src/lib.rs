@@ -15,7 +15,7 @@
 //! | output gate | [`gate`] | O(F) per pose, NaN poses are gaps, first pose always emitted |
 //! | networks | [`mlp`] | fixed-size inference, bit-identical host/board, int16 path within its bound |
 //! | gestures | [`gestures`] | causal; gaps and NaN never fire; re-arming and refractory period |
-//! | test vectors | [`vectors`] | one wire format read by core tests, the host and the board |
+//! | test vectors | `vectors` (feature `vectors`) | one wire format read by core tests, the host and the board |
 //!
 //! ## Numbers
 //! Geometry, particles and networks are `f32`. Every transcendental function is called through
@@ -23,6 +23,12 @@
 //! disagree), so a result computed on the host is bit-identical to the board's. `+ − × ÷` and
 //! `sqrt` are IEEE-754 exact on both. Fixed-point values say their format in their names
 //! (`weight_q16`), lengths their unit (`len_mm`), angles theirs (`angle_rad`).
+//!
+//! ## Features
+//! - `defmt`: derives `defmt::Format` on the error types, for firmware logging.
+//! - `vectors`: the shared test-vector format and its `compute` for every group (what the
+//!   host's generator, the integration tests and the emulated board run). A firmware that only
+//!   recognises gestures leaves it off and links no test code.
 //!
 //! ## Errors
 //! Every operation that can fail on input returns a small error enum of its own, with `Display`,
@@ -42,6 +48,7 @@ extern crate std;
 pub mod background;
 pub mod blobs;
 pub mod camera;
+pub mod crc;
 pub mod gate;
 pub mod gestures;
 pub mod hypotheses;
@@ -51,4 +58,5 @@ pub mod math;
 pub mod mlp;
 pub mod particles;
 pub mod skin;
+#[cfg(any(test, feature = "vectors"))]
 pub mod vectors;

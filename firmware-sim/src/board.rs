@@ -9,11 +9,14 @@ use gesticam_core::vectors::recog::{BoardNet, BoardNetQ, MAX_NETWORKS};
 use gesticam_core::vectors::{WORK_U8, WORK_U16, WORK_U32, Work};
 use gesticam_firmware_sim::{ClockUnit, EXIT_FAULT, EXIT_PANIC, run};
 
-/// Where the runner places the vector file (`-device loader,file=…,addr=0x21000000`): the
-/// MPS2 board's 16 MB PSRAM, so the vectors never compete with the program for SRAM.
-pub const VECTORS_ADDR: usize = 0x2100_0000;
-/// The size of that window.
-pub const VECTORS_MAX: usize = 0x0100_0000;
+/// Where the runner writes the vector file's length in bytes, a little-endian `u32`
+/// (`-device loader,addr=0x21000000,data=LEN,data-len=4`): the start of the MPS2 board's 16 MB
+/// PSRAM, so the vectors never compete with the program for SRAM.
+pub const VECTORS_LEN_ADDR: usize = 0x2100_0000;
+/// Where the runner places the vector file (`-device loader,file=…,addr=0x21000010`).
+pub const VECTORS_ADDR: usize = 0x2100_0010;
+/// The most bytes the window after [`VECTORS_ADDR`] holds.
+pub const VECTORS_MAX: usize = 0x0100_0000 - 0x10;
 /// Output scratch for one vector.
 const SCRATCH: usize = 64 * 1024;
 
@@ -72,9 +75,12 @@ fn main() -> ! {
     cp.SYST.enable_interrupt();
     cp.SYST.enable_counter();
 
-    // SAFETY: the runner loads the vector file into this RAM window, which memory.x keeps out
-    // of the program's RAM; nothing writes it.
-    let bytes = unsafe { core::slice::from_raw_parts(VECTORS_ADDR as *const u8, VECTORS_MAX) };
+    // SAFETY: the runner writes the file's length and loads the file into this RAM window,
+    // which memory.x keeps out of the program's RAM; nothing writes it. A length beyond the
+    // window is cut to it (the file is then refused as truncated).
+    let len = unsafe { core::ptr::read_volatile(VECTORS_LEN_ADDR as *const u32) } as usize;
+    let bytes =
+        unsafe { core::slice::from_raw_parts(VECTORS_ADDR as *const u8, len.min(VECTORS_MAX)) };
     let (Some(scratch), Some(w8), Some(w16), Some(w32), Some(nets), Some(nets_q)) = (
         cortex_m::singleton!(: [u8; SCRATCH] = [0; SCRATCH]),
         cortex_m::singleton!(: [u8; WORK_U8] = [0; WORK_U8]),

@@ -27,7 +27,9 @@ pub enum ClockUnit {
     Nanos,
 }
 
-/// Runs every vector in `bytes`, printing through `out`; returns the exit status.
+/// Runs every vector in `bytes`, printing through `out`; returns the exit status. `bytes` is
+/// exactly one vector file: bytes after the length its header states are refused
+/// ([`VectorFile::parse_exact`]), as are a bad checksum and a short file.
 pub fn run(
     bytes: &[u8],
     scratch: &mut [u8],
@@ -36,7 +38,7 @@ pub fn run(
     unit: ClockUnit,
     mut out: impl FnMut(fmt::Arguments<'_>),
 ) -> u32 {
-    let file = match VectorFile::parse(bytes) {
+    let file = match VectorFile::parse_exact(bytes) {
         Ok(f) => f,
         Err(e) => {
             out(format_args!("vector file rejected: {e}"));

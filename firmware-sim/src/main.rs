@@ -1,8 +1,9 @@
 //! gesticam-core on an emulated Cortex-M4F board (QEMU `mps2-an386`), checking the shared test
 //! vectors bit for bit against the host build.
 //!
-//! On the board the runner (`qemu-run.sh`, wired as the cargo runner of the thumb target) loads
-//! the vector file into RAM at [`board::VECTORS_ADDR`] and boots this firmware; it exits through
+//! On the board the runner (`qemu-run.sh`, wired as the cargo runner of the thumb target) writes
+//! the vector file's length to [`board::VECTORS_LEN_ADDR`], loads the file into RAM at
+//! [`board::VECTORS_ADDR`] and boots this firmware; it exits through
 //! semihosting with the status of [`gesticam_firmware_sim::run`]. Built for the host, the same
 //! program reads the file from disk (first argument, default `tests/vectors/core.gcv`).
 #![cfg_attr(target_os = "none", no_std)]

@@ -9,7 +9,7 @@
 //! optionally `pixel` (the host configuration pixel by pixel, `L = 1`, instead of its tiles).
 use gesticam_core::background::{BackgroundModel, BackgroundParams};
 use gesticam_core::image::{MaskMut, YuyvFrame};
-use gesticam_host::frames::YuyvImage;
+use gesticam_host::frontend::frames::YuyvImage;
 
 fn update_all<const K: usize, const C: usize, const L: usize>(
     frames: &[YuyvImage],
@@ -77,7 +77,7 @@ fn run<const K: usize, const C: usize, const L: usize>(frames: &[YuyvImage]) {
 fn main() {
     let dir = std::env::args().nth(1).expect("input folder");
     let kind = std::env::args().nth(2).unwrap_or_default();
-    let files = gesticam_host::frames::image_files(std::path::Path::new(&dir)).unwrap();
+    let files = gesticam_host::frontend::frames::image_files(std::path::Path::new(&dir)).unwrap();
     // BG_FIRST: the first frame to load (default 0); 120 frames from there
     let first: usize = std::env::var("BG_FIRST")
         .ok()
@@ -85,7 +85,7 @@ fn main() {
         .unwrap_or(0);
     let mut frames: Vec<_> = files[first..first + 120]
         .iter()
-        .map(|p| gesticam_host::frames::load_image(p).unwrap())
+        .map(|p| gesticam_host::frontend::frames::load_image(p).unwrap())
         .collect();
     if std::env::args().nth(3).as_deref() == Some("static") {
         let first = frames[0].clone();

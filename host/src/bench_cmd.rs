@@ -1,221 +1,223 @@
-//! `gesticam bench background`: gesticam's background update and OpenCV's MOG2 on the same
-//! decoded frames, in one run, one thread each, side by side.
-//!
-//! The frames are decoded once here; the RGB pixels are handed to OpenCV (as BGR, through a raw
-//! file read by `host/scripts/mog2_bench.py`) and, converted to YUYV, to gesticam. Only the
-//! model updates are timed (OpenCV's `apply`, gesticam's `update`). Each side runs `repeat`
-//! times alternately and the fastest run counts, which damps other load on the machine.
+//! `gesticam bench`: speed beside the peers, measured in the same run — the background model
+//! beside OpenCV's MOG2, labelling beside OpenCV's connected components (both one thread,
+//! pip `opencv-python-headless`), and the gesture networks per frame.
 
-use crate::background_cmd::{ModelKind, Runner};
-use crate::color::rgb_to_yuyv;
-use crate::frames::{YuyvImage, image_files};
-use anyhow::{Context, Result, bail};
-use gesticam_core::background::BackgroundParams;
-use serde::Serialize;
-use std::path::Path;
-use std::process::Command;
-use std::time::{Duration, Instant};
+use crate::frontend::{background, bench};
+use crate::recognition::dataset::{load_reporting, parse_subjects};
+use crate::recognition::features::{FULL, THESIS};
+use crate::recognition::model::{Model, Nets};
+use crate::recognition::train::{I_FULL, I_THESIS};
+use anyhow::{Result, bail};
+use clap::Subcommand;
+use gesticam_core::mlp::Network;
+use std::path::PathBuf;
+use std::time::Instant;
 
-/// One side's result.
-#[derive(Clone, Debug, Serialize)]
-pub struct Side {
-    /// What ran.
-    pub name: String,
-    /// State bytes per pixel (OpenCV: 5 float modes of weight, 3 means, variance).
-    pub bytes_per_pixel: usize,
-    /// Fastest update time per pixel, ns.
-    pub update_ns_per_pixel: f64,
-    /// CDnet F-measure over the scored range.
-    pub f_measure: f64,
+/// `gesticam bench`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    action: Action,
 }
 
-/// Runs the comparison on the first `frames` frames of `input`, scoring `range` against
-/// `groundtruth`.
-pub fn background(
-    input: &Path,
-    groundtruth: &Path,
-    frames: usize,
-    range: (usize, usize),
-    repeat: usize,
-    python: &str,
-) -> Result<Vec<Side>> {
-    let files = image_files(input)?;
-    if frames > files.len() || range.1 > frames {
-        bail!(
-            "{} has {} frames; asked for {frames} with range up to {}",
-            input.display(),
-            files.len(),
-            range.1
-        );
-    }
-    let mut rgb_all = Vec::new();
-    let mut yuyv = Vec::new();
-    let (mut w, mut h) = (0u32, 0u32);
-    for p in &files[..frames] {
-        let img = image::open(p)
-            .with_context(|| format!("{}: cannot decode", p.display()))?
-            .to_rgb8();
-        (w, h) = img.dimensions();
-        let mut data = Vec::new();
-        rgb_to_yuyv(img.as_raw(), w as usize, h as usize, &mut data);
-        rgb_all.extend_from_slice(img.as_raw());
-        yuyv.push(YuyvImage {
-            name: p.display().to_string(),
-            width: w as u16,
-            height: h as u16,
-            data,
-        });
-    }
-    let raw = std::env::temp_dir().join(format!("gesticam-bench-{}.rgb", std::process::id()));
-    std::fs::write(&raw, &rgb_all).with_context(|| format!("cannot write {}", raw.display()))?;
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/mog2_bench.py");
-    let pixels = (frames * w as usize * h as usize) as f64;
-    let kinds = [ModelKind::Host, ModelKind::Host5, ModelKind::Board];
-    let mut best: Vec<Option<Side>> = vec![None; kinds.len() + 1];
-    for _ in 0..repeat.max(1) {
-        for (i, kind) in kinds.into_iter().enumerate() {
-            let mut r = Runner::new(kind, BackgroundParams::default(), w as u16, h as u16)?;
-            let mut mask = vec![0u8; (w * h) as usize];
-            let mut t = Duration::ZERO;
-            let (mut tp, mut fp, mut fneg) = (0u64, 0u64, 0u64);
-            for (n, f) in yuyv.iter().enumerate() {
-                let t0 = Instant::now();
-                r.update(f, &mut mask, None)?;
-                t += t0.elapsed();
-                if n + 1 >= range.0 && n < range.1 {
-                    let gt =
-                        image::open(groundtruth.join(format!("gt{:06}.png", n + 1)))?.to_luma8();
-                    for (&g, &m) in gt.as_raw().iter().zip(&mask) {
-                        match (g, m == 255) {
-                            (255, true) => tp += 1,
-                            (255, false) => fneg += 1,
-                            (0 | 50, true) => fp += 1,
-                            _ => {}
-                        }
-                    }
+#[derive(Subcommand, Debug)]
+enum Action {
+    /// Gesture-network inference time per frame on MSRC-12 sequences.
+    Gestures {
+        /// Folder of MSRC-12 sequences or `.gcrec` recordings (the frames to time).
+        #[arg(long)]
+        msrc12: PathBuf,
+        /// The model folder.
+        #[arg(long)]
+        model: PathBuf,
+        /// Subjects whose sequences are timed.
+        #[arg(long, default_value = "1")]
+        subjects: String,
+        /// Repetitions of the timing, 1 to 100 (the fastest counts).
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
+        repeat: u32,
+    },
+    /// Connected-component labelling + moments beside OpenCV's connectedComponentsWithStats.
+    Blobs {
+        /// Folder of binary masks (PNG; 255 = set), e.g. CDnet ground truth.
+        #[arg(long)]
+        masks: PathBuf,
+        /// Masks to use, at least 1.
+        #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
+        frames: u32,
+        /// Runs per side, 1 to 100 (the fastest counts).
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
+        repeat: u32,
+        /// Python with cv2 and numpy.
+        #[arg(long, default_value = "python3")]
+        python: String,
+    },
+    /// gesticam's background update beside OpenCV MOG2 (pip opencv-python-headless), one thread.
+    Background {
+        /// Folder of input frames (CDnet layout).
+        #[arg(long)]
+        input: PathBuf,
+        /// Folder of ground truth (gtNNNNNN.png).
+        #[arg(long)]
+        groundtruth: PathBuf,
+        /// Frames to run, at least 1.
+        #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
+        frames: u32,
+        /// Frames scored.
+        #[arg(long, default_value = "470:1000")]
+        range: String,
+        /// Runs per side, 1 to 100 (the fastest counts).
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
+        repeat: u32,
+        /// Python with cv2 and numpy.
+        #[arg(long, default_value = "python3")]
+        python: String,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs `gesticam bench`.
+pub fn handle(a: &Args) -> Result<()> {
+    match &a.action {
+        Action::Gestures {
+            msrc12,
+            model,
+            subjects,
+            repeat,
+        } => gestures(msrc12, model, subjects, *repeat as usize),
+        Action::Blobs {
+            masks,
+            frames,
+            repeat,
+            python,
+        } => {
+            let (ns, comps, cv_ns, cv_comps, ver) =
+                bench::blobs(masks, *frames as usize, *repeat as usize, python)?;
+            println!("gesticam labelling + moments: {ns:.2} ns/pixel ({comps} components)");
+            println!(
+                "OpenCV {ver} connectedComponentsWithStats: {cv_ns:.2} ns/pixel ({cv_comps} components)"
+            );
+            println!("ratio OpenCV/gesticam: {:.2}", cv_ns / ns);
+            Ok(())
+        }
+        Action::Background {
+            input,
+            groundtruth,
+            frames,
+            range,
+            repeat,
+            python,
+            json,
+        } => {
+            let range = background::parse_range(range)?;
+            let sides = bench::background(
+                input,
+                groundtruth,
+                *frames as usize,
+                range,
+                *repeat as usize,
+                python,
+            )?;
+            if *json {
+                println!("{}", serde_json::to_string(&sides)?);
+            } else {
+                let peer = sides
+                    .iter()
+                    .find(|s| s.name.starts_with("OpenCV"))
+                    .map(|s| s.update_ns_per_pixel);
+                println!(
+                    "{:<22} {:>6} {:>14} {:>9} {:>10}",
+                    "model", "B/px", "update ns/px", "F", "speed-up"
+                );
+                for s in &sides {
+                    let ratio = peer.map_or(f64::NAN, |p| p / s.update_ns_per_pixel);
+                    println!(
+                        "{:<22} {:>6} {:>14.2} {:>9.3} {:>9.2}x",
+                        s.name, s.bytes_per_pixel, s.update_ns_per_pixel, s.f_measure, ratio
+                    );
                 }
             }
-            let p = tp as f64 / (tp + fp).max(1) as f64;
-            let rc = tp as f64 / (tp + fneg).max(1) as f64;
-            let side = Side {
-                name: format!("gesticam {kind:?}").to_lowercase(),
-                bytes_per_pixel: kind.bytes_per_pixel(),
-                update_ns_per_pixel: t.as_nanos() as f64 / pixels,
-                f_measure: 2.0 * p * rc / (p + rc).max(1e-12),
-            };
-            if best[i]
-                .as_ref()
-                .is_none_or(|b| side.update_ns_per_pixel < b.update_ns_per_pixel)
-            {
-                best[i] = Some(side);
-            }
-        }
-        let out = Command::new(python)
-            .arg(&script)
-            .arg(&raw)
-            .args([frames.to_string(), h.to_string(), w.to_string()])
-            .arg(groundtruth)
-            .args([range.0.to_string(), range.1.to_string()])
-            .output()
-            .with_context(|| format!("cannot run {python} {}", script.display()))?;
-        if !out.status.success() {
-            bail!(
-                "{}: {}",
-                script.display(),
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        let v: serde_json::Value =
-            serde_json::from_slice(&out.stdout).context("MOG2 script output")?;
-        let side = Side {
-            name: format!("OpenCV {} MOG2", v["opencv"].as_str().unwrap_or("?")),
-            bytes_per_pixel: 5 * 5 * 4,
-            update_ns_per_pixel: v["update_ns_per_pixel"].as_f64().unwrap_or(f64::NAN),
-            f_measure: v["f_measure"].as_f64().unwrap_or(f64::NAN),
-        };
-        if best[kinds.len()]
-            .as_ref()
-            .is_none_or(|b| side.update_ns_per_pixel < b.update_ns_per_pixel)
-        {
-            best[kinds.len()] = Some(side);
+            Ok(())
         }
     }
-    std::fs::remove_file(&raw).ok();
-    Ok(best.into_iter().flatten().collect())
 }
 
-/// `gesticam bench blobs`: gesticam's labelling + moments beside OpenCV's
-/// `connectedComponentsWithStats` on the same binary masks (255 = set), one thread each.
-/// Returns `(gesticam ns/px, gesticam components, OpenCV ns/px, OpenCV components, OpenCV version)`.
-pub fn blobs(
-    masks_dir: &Path,
-    frames: usize,
+/// The fastest of `repeat` runs of every network over every window, ns per window.
+fn time_nets<const I: usize, N: Network<I>>(
+    nets: &[N],
+    windows: &[[f32; I]],
     repeat: usize,
-    python: &str,
-) -> Result<(f64, u64, f64, u64, String)> {
-    use gesticam_core::blobs::{self as gb, BlobParams, Blobs};
-    use gesticam_core::image::{LabelMapMut, Mask};
-    let files = image_files(masks_dir)?;
-    let files = &files[..frames.min(files.len())];
-    let mut masks = Vec::new();
-    let (mut w, mut h) = (0u32, 0u32);
-    for p in files {
-        let m = image::open(p)
-            .with_context(|| format!("{}: cannot decode", p.display()))?
-            .to_luma8();
-        (w, h) = m.dimensions();
-        masks.extend(m.as_raw().iter().map(|&v| if v == 255 { 255u8 } else { 0 }));
-    }
-    let n = (w * h) as usize;
-    let (wu, hu) = (w as u16, h as u16);
-    let mut labels = vec![0u16; n];
-    let mut parent = vec![0u16; gb::scratch_len(wu, hu)];
-    let mut area = vec![0u32; gb::scratch_len(wu, hu)];
-    let mut out = Blobs::<256>::default();
-    // every component, as OpenCV reports every component: no hysteresis, no size filter
-    let p = BlobParams {
-        t_low: 1,
-        t_high: 1,
-        min_area: 1,
-    };
+) -> f64 {
     let mut best = f64::INFINITY;
-    let mut comps = 0u64;
-    let raw = std::env::temp_dir().join(format!("gesticam-cc-{}.raw", std::process::id()));
-    std::fs::write(&raw, &masks).with_context(|| format!("cannot write {}", raw.display()))?;
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/cc_bench.py");
-    let mut cv_best = f64::INFINITY;
-    let (mut cv_comps, mut cv_version) = (0u64, String::new());
+    let mut sink = 0f32;
     for _ in 0..repeat.max(1) {
-        let mut t = Duration::ZERO;
-        comps = 0;
-        for m in masks.chunks_exact(n) {
-            let img = Mask::new(m, wu, hu, w as usize)?;
-            let mut l = LabelMapMut::new(&mut labels, wu, hu, w as usize)?;
-            let t0 = Instant::now();
-            gb::label(&img, &p, &mut l, &mut parent, &mut area, &mut out)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            t += t0.elapsed();
-            comps += (out.list.len() as u32 + out.dropped) as u64;
+        let t0 = Instant::now();
+        for w in windows {
+            for n in nets {
+                sink += n.score(w);
+            }
         }
-        best = best.min(t.as_nanos() as f64 / masks.len() as f64);
-        let o = Command::new(python)
-            .arg(&script)
-            .arg(&raw)
-            .args([(masks.len() / n).to_string(), h.to_string(), w.to_string()])
-            .output()
-            .with_context(|| format!("cannot run {python} {}", script.display()))?;
-        if !o.status.success() {
-            bail!(
-                "{}: {}",
-                script.display(),
-                String::from_utf8_lossy(&o.stderr)
-            );
-        }
-        let v: serde_json::Value = serde_json::from_slice(&o.stdout).context("cc script output")?;
-        cv_best = cv_best.min(v["ns_per_pixel"].as_f64().unwrap_or(f64::NAN));
-        cv_comps = v["components"].as_u64().unwrap_or(0);
-        cv_version = v["opencv"].as_str().unwrap_or("?").to_string();
+        best = best.min(t0.elapsed().as_nanos() as f64 / windows.len().max(1) as f64);
     }
-    std::fs::remove_file(&raw).ok();
-    Ok((best, comps, cv_best, cv_comps, cv_version))
+    std::hint::black_box(sink);
+    best
+}
+
+/// `gesticam bench gestures`.
+fn gestures(
+    msrc12: &std::path::Path,
+    model: &std::path::Path,
+    subjects: &str,
+    repeat: usize,
+) -> Result<()> {
+    let model = Model::load(model)?;
+    let subjects = parse_subjects(subjects)?;
+    let seqs = model.prepare_all(load_reporting(msrc12, &subjects)?)?;
+    let (f, q, n) = match &model.nets {
+        Nets::Thesis(s) => {
+            let w = model.ungated_windows::<THESIS, I_THESIS>(&seqs);
+            (
+                time_nets(&s.f32, &w, repeat),
+                time_nets(&s.q15, &w, repeat),
+                w.len(),
+            )
+        }
+        Nets::Full(s) => {
+            let w = model.ungated_windows::<FULL, I_FULL>(&seqs);
+            (
+                time_nets(&s.f32, &w, repeat),
+                time_nets(&s.q15, &w, repeat),
+                w.len(),
+            )
+        }
+    };
+    if n == 0 {
+        bail!("no frames to time");
+    }
+    let mut best = f64::INFINITY;
+    let frames: usize = seqs.iter().map(|s| s.frames.len()).sum();
+    for _ in 0..repeat {
+        let t0 = Instant::now();
+        for s in &seqs {
+            model.run(s, false)?;
+        }
+        best = best.min(t0.elapsed().as_nanos() as f64 / frames.max(1) as f64);
+    }
+    let (bf, bq) = model.bytes_per_network();
+    let k = model.manifest.nets.len();
+    println!("{k} networks, {n} windows (every frame, no gate: the worst case), best of {repeat}:");
+    println!("  all networks f32:   {:.2} µs per frame", f / 1e3);
+    println!("  all networks int16: {:.2} µs per frame", q / 1e3);
+    println!(
+        "  recogniser end to end (gate, f32 networks on emitted poses, decisions): {:.2} µs per frame over {frames} frames",
+        best / 1e3
+    );
+    println!(
+        "bytes per network: f32 {bf}, int16 {bq}; all {k} networks: f32 {}, int16 {}",
+        bf * k,
+        bq * k
+    );
+    Ok(())
 }

@@ -1,251 +1,139 @@
-//! `gesticam skin train|eval|cv`: the Bayes P(skin | U, V) model from the UCI table or from
-//! marked images, its scores, and block cross-validation.
+//! `gesticam skin train|eval|cv`: the skin-colour model from a UCI-format table or marked
+//! images, scored on a table.
 
-use crate::color::rgb_to_yuv;
-use anyhow::{Context, Result, bail};
-use gesticam_core::skin::{BINS, SKIN_BLOB_MAX_BYTES, SkinModel, bin};
-use serde::Serialize;
-use std::path::Path;
+use crate::frontend::skin;
+use anyhow::{Result, bail};
+use clap::Subcommand;
+use std::path::PathBuf;
 
-/// One labelled colour.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Sample {
-    /// Chroma U.
-    pub u: u8,
-    /// Chroma V.
-    pub v: u8,
-    /// Skin or not.
-    pub skin: bool,
+/// `gesticam skin`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    action: Action,
 }
 
-/// Reads a UCI "Skin Segmentation" table: `B<TAB>G<TAB>R<TAB>label` per line (1 = skin,
-/// 2 = non-skin), LF or CRLF. Rows keep file order.
-pub fn load_table(path: &Path) -> Result<Vec<Sample>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim_end_matches('\r');
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split_whitespace().collect();
-        if f.len() != 4 {
-            bail!(
-                "{}:{}: {} fields, expected 4 (B G R label)",
-                path.display(),
-                i + 1,
-                f.len()
-            );
-        }
-        let n = |s: &str, what: &str| -> Result<u8> {
-            s.parse::<u8>().map_err(|_| {
-                anyhow::anyhow!("{}:{}: {what} {s:?} is not 0..255", path.display(), i + 1)
-            })
-        };
-        let (b, g, r) = (n(f[0], "B")?, n(f[1], "G")?, n(f[2], "R")?);
-        let skin = match f[3] {
-            "1" => true,
-            "2" => false,
-            other => bail!(
-                "{}:{}: label {other:?} is neither 1 (skin) nor 2 (non-skin)",
-                path.display(),
-                i + 1
-            ),
-        };
-        let (_, u, v) = rgb_to_yuv(r, g, b);
-        out.push(Sample { u, v, skin });
-    }
-    if out.is_empty() {
-        bail!("{}: no rows", path.display());
-    }
-    Ok(out)
+#[derive(Subcommand, Debug)]
+enum Action {
+    /// Trains P(skin | U, V) from a UCI-format table or from marked images.
+    Train {
+        /// A UCI "Skin Segmentation" table (B G R label).
+        #[arg(long, conflicts_with_all = ["images", "masks"])]
+        table: Option<PathBuf>,
+        /// A folder of images...
+        #[arg(long, requires = "masks")]
+        images: Option<PathBuf>,
+        /// ...and their masks (same stem, PNG: 255 skin, 0 non-skin, 128 unmarked).
+        #[arg(long, requires = "images")]
+        masks: Option<PathBuf>,
+        /// The model blob to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Scores a model on a table: accuracy, precision, recall, F1.
+    Eval {
+        /// The model blob.
+        #[arg(long)]
+        model: PathBuf,
+        /// A UCI-format table.
+        #[arg(long)]
+        table: PathBuf,
+        /// P(skin) at or above which a colour is skin, in [0, 1].
+        #[arg(long, default_value_t = 0.5)]
+        threshold: f32,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Block cross-validation on a table (skin and non-skin rows each cut into consecutive blocks).
+    Cv {
+        /// A UCI-format table.
+        #[arg(long)]
+        table: PathBuf,
+        /// Folds.
+        #[arg(long, default_value_t = 5)]
+        folds: usize,
+        /// P(skin) at or above which a colour is skin, in [0, 1].
+        #[arg(long, default_value_t = 0.5)]
+        threshold: f32,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
-/// Samples from marked images: for each image in `images`, the PNG of the same stem in `masks`
-/// (255 skin, 0 non-skin, 128 unmarked — skipped; any other value is an error).
-pub fn load_marked(images: &Path, masks: &Path) -> Result<Vec<Sample>> {
-    let mut out = Vec::new();
-    for img_path in crate::frames::image_files(images)? {
-        let stem = img_path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let mask_path = masks.join(format!("{stem}.png"));
-        let img = image::open(&img_path)
-            .with_context(|| format!("{}: cannot decode", img_path.display()))?
-            .to_rgb8();
-        let mask = image::open(&mask_path)
-            .with_context(|| {
-                format!(
-                    "{}: cannot read the mask of {}",
-                    mask_path.display(),
-                    img_path.display()
-                )
-            })?
-            .to_luma8();
-        if img.dimensions() != mask.dimensions() {
-            bail!(
-                "{}: mask is {:?}, image is {:?}",
-                mask_path.display(),
-                mask.dimensions(),
-                img.dimensions()
-            );
-        }
-        for (p, m) in img.pixels().zip(mask.pixels()) {
-            let skin = match m.0[0] {
-                255 => true,
-                0 => false,
-                128 => continue,
-                v => bail!(
-                    "{}: value {v}; masks hold 255 (skin), 0 (non-skin), 128 (unmarked)",
-                    mask_path.display()
-                ),
+fn check_threshold(t: f32) -> Result<()> {
+    if !(t.is_finite() && (0.0..=1.0).contains(&t)) {
+        bail!("--threshold {t}: expected a probability in [0, 1]");
+    }
+    Ok(())
+}
+
+fn print_scores(s: &skin::Scores) {
+    println!(
+        "accuracy {:.4}  precision {:.4}  recall {:.4}  F1 {:.4}",
+        s.accuracy, s.precision, s.recall, s.f1
+    );
+}
+
+/// Runs `gesticam skin`.
+pub fn handle(a: &Args) -> Result<()> {
+    match &a.action {
+        Action::Train {
+            table,
+            images,
+            masks,
+            out,
+        } => {
+            let samples = match (table, images, masks) {
+                (Some(t), _, _) => skin::load_table(t)?,
+                (None, Some(i), Some(m)) => skin::load_marked(i, m)?,
+                _ => bail!("give --table, or --images with --masks"),
             };
-            let (_, u, v) = rgb_to_yuv(p.0[0], p.0[1], p.0[2]);
-            out.push(Sample { u, v, skin });
+            let model = skin::train(&samples);
+            skin::save_model(out, &model)?;
+            let skin_rows = samples.iter().filter(|s| s.skin).count();
+            println!(
+                "trained on {} samples ({skin_rows} skin); wrote {}",
+                samples.len(),
+                out.display()
+            );
+        }
+        Action::Eval {
+            model,
+            table,
+            threshold,
+            json,
+        } => {
+            check_threshold(*threshold)?;
+            let m = skin::load_model(model)?;
+            let s = skin::scores(skin::confusion(&m, &skin::load_table(table)?, *threshold));
+            if *json {
+                println!("{}", serde_json::to_string(&s)?);
+            } else {
+                print_scores(&s);
+            }
+        }
+        Action::Cv {
+            table,
+            folds,
+            threshold,
+            json,
+        } => {
+            check_threshold(*threshold)?;
+            let samples = skin::load_table(table)?;
+            let (per, pooled) = skin::cross_validate(&samples, *folds, *threshold)?;
+            if *json {
+                println!("{}", serde_json::json!({"folds": per, "pooled": pooled}));
+            } else {
+                for (i, s) in per.iter().enumerate() {
+                    print!("fold {}: ", i + 1);
+                    print_scores(s);
+                }
+                print!("pooled: ");
+                print_scores(&pooled);
+            }
         }
     }
-    if out.is_empty() {
-        bail!("{}: no marked pixels", masks.display());
-    }
-    Ok(out)
-}
-
-/// Trains P(skin | bin) from samples.
-pub fn train(samples: &[Sample]) -> SkinModel {
-    let mut skin = [0u32; BINS * BINS];
-    let mut all = [0u32; BINS * BINS];
-    for s in samples {
-        let b = bin(s.u, s.v);
-        all[b] += 1;
-        skin[b] += s.skin as u32;
-    }
-    SkinModel::from_counts(&skin, &all)
-}
-
-/// Classification scores.
-#[derive(Clone, Copy, Debug, Default, Serialize)]
-pub struct Scores {
-    /// (TP + TN) / all.
-    pub accuracy: f64,
-    /// TP / (TP + FP).
-    pub precision: f64,
-    /// TP / (TP + FN).
-    pub recall: f64,
-    /// Harmonic mean of precision and recall.
-    pub f1: f64,
-}
-
-/// Confusion counts `(tp, fp, tn, fn)` of `model` at `threshold` on `samples`.
-pub fn confusion(model: &SkinModel, samples: &[Sample], threshold: f32) -> (u64, u64, u64, u64) {
-    let (mut tp, mut fp, mut tn, mut fneg) = (0, 0, 0, 0);
-    for s in samples {
-        let pred = model.probability(s.u, s.v) >= threshold;
-        match (pred, s.skin) {
-            (true, true) => tp += 1,
-            (true, false) => fp += 1,
-            (false, false) => tn += 1,
-            (false, true) => fneg += 1,
-        }
-    }
-    (tp, fp, tn, fneg)
-}
-
-/// Scores from confusion counts.
-pub fn scores((tp, fp, tn, fneg): (u64, u64, u64, u64)) -> Scores {
-    let p = tp as f64 / (tp + fp).max(1) as f64;
-    let r = tp as f64 / (tp + fneg).max(1) as f64;
-    Scores {
-        accuracy: (tp + tn) as f64 / (tp + fp + tn + fneg).max(1) as f64,
-        precision: p,
-        recall: r,
-        f1: if p + r > 0.0 {
-            2.0 * p * r / (p + r)
-        } else {
-            0.0
-        },
-    }
-}
-
-/// Block cross-validation: the skin rows and the non-skin rows are each cut into `folds`
-/// consecutive blocks (neighbouring rows are near-duplicates, so blocks keep them together); fold
-/// `i` tests on block `i` of both and trains on the rest. Returns per-fold scores and the scores
-/// of the pooled confusion counts.
-pub fn cross_validate(
-    samples: &[Sample],
-    folds: usize,
-    threshold: f32,
-) -> Result<(Vec<Scores>, Scores)> {
-    if folds < 2 {
-        bail!("need at least 2 folds");
-    }
-    let skin: Vec<Sample> = samples.iter().copied().filter(|s| s.skin).collect();
-    let non: Vec<Sample> = samples.iter().copied().filter(|s| !s.skin).collect();
-    if skin.len() < folds || non.len() < folds {
-        bail!(
-            "{} skin and {} non-skin rows cannot make {folds} folds",
-            skin.len(),
-            non.len()
-        );
-    }
-    let block = |v: &[Sample], i: usize| (v.len() * i / folds, v.len() * (i + 1) / folds);
-    let mut per = Vec::new();
-    let mut pooled = (0, 0, 0, 0);
-    for i in 0..folds {
-        let (s0, s1) = block(&skin, i);
-        let (n0, n1) = block(&non, i);
-        let mut tr: Vec<Sample> = skin[..s0].to_vec();
-        tr.extend_from_slice(&skin[s1..]);
-        tr.extend_from_slice(&non[..n0]);
-        tr.extend_from_slice(&non[n1..]);
-        let mut te: Vec<Sample> = skin[s0..s1].to_vec();
-        te.extend_from_slice(&non[n0..n1]);
-        let c = confusion(&train(&tr), &te, threshold);
-        pooled = (
-            pooled.0 + c.0,
-            pooled.1 + c.1,
-            pooled.2 + c.2,
-            pooled.3 + c.3,
-        );
-        per.push(scores(c));
-    }
-    Ok((per, scores(pooled)))
-}
-
-/// Writes a model blob.
-pub fn save_model(path: &Path, m: &SkinModel) -> Result<()> {
-    let mut buf = [0u8; SKIN_BLOB_MAX_BYTES];
-    let n = m
-        .to_postcard(&mut buf)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    std::fs::write(path, &buf[..n]).with_context(|| format!("cannot write {}", path.display()))
-}
-
-/// Reads a model blob.
-pub fn load_model(path: &Path) -> Result<SkinModel> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    SkinModel::from_postcard(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn table_errors_name_file_and_line() {
-        let dir = std::env::temp_dir().join(format!("gesticam-skin-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join("t.txt");
-        std::fs::write(&p, "74\t85\t123\t1\r\n74\t85\t3\r\n").unwrap();
-        let e = load_table(&p).unwrap_err().to_string();
-        assert!(e.contains("t.txt:2") && e.contains("3 fields"), "{e}");
-        std::fs::write(&p, "74\t85\t123\t7\n").unwrap();
-        assert!(load_table(&p).unwrap_err().to_string().contains("label"));
-        std::fs::write(&p, "300\t85\t123\t1\n").unwrap();
-        assert!(load_table(&p).unwrap_err().to_string().contains("B"));
-        std::fs::write(&p, b"GCSK\x01").unwrap();
-        assert!(load_model(&p).unwrap_err().to_string().contains("t.txt"));
-        std::fs::remove_dir_all(&dir).ok();
-    }
+    Ok(())
 }

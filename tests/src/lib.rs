@@ -14,3 +14,60 @@ pub fn vectors_dir() -> PathBuf {
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
+
+/// A vector file holding `records` (`(group, input, expected output)`), with its header and
+/// checksum, as `gesticam vectors generate` writes one.
+pub fn vector_file(records: &[(u16, &[u8], &[u8])]) -> Vec<u8> {
+    use gesticam_core::vectors::{
+        HEADER_LEN, RECORD_HEADER_LEN, Writer, write_header, write_record,
+    };
+    let total = HEADER_LEN
+        + records
+            .iter()
+            .map(|(_, i, o)| RECORD_HEADER_LEN + i.len() + o.len())
+            .sum::<usize>();
+    let mut buf = vec![0u8; total];
+    let mut w = Writer::new(&mut buf);
+    write_header(&mut w, total as u32, records.len() as u32, 0).expect("header fits");
+    for (g, i, o) in records {
+        write_record(&mut w, *g, i, o).expect("record fits");
+    }
+    let crc = gesticam_core::vectors::file_crc(&buf);
+    buf[HEADER_LEN - 4..HEADER_LEN].copy_from_slice(&crc.to_le_bytes());
+    buf
+}
+
+/// One group line of the equivalence run's summary (host or emulated board):
+/// `name verdict vectors N identical N errors N …`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GroupLine {
+    /// The group's name.
+    pub name: String,
+    /// `identical` or `MISMATCH`.
+    pub verdict: String,
+    /// Vectors of the group.
+    pub vectors: u32,
+    /// Vectors recomputed identically.
+    pub identical: u32,
+    /// Vectors whose computation failed.
+    pub errors: u32,
+}
+
+/// The group lines of a summary (lines that are not group lines are skipped).
+pub fn group_lines(text: &str) -> Vec<GroupLine> {
+    text.lines()
+        .filter_map(|l| {
+            let t: Vec<&str> = l.split_whitespace().collect();
+            if t.len() < 8 || t[2] != "vectors" || t[4] != "identical" || t[6] != "errors" {
+                return None;
+            }
+            Some(GroupLine {
+                name: t[0].to_string(),
+                verdict: t[1].to_string(),
+                vectors: t[3].parse().ok()?,
+                identical: t[5].parse().ok()?,
+                errors: t[7].parse().ok()?,
+            })
+        })
+        .collect()
+}

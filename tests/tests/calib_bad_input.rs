@@ -5,7 +5,7 @@ use gesticam_calib::chessboard::Pattern;
 use gesticam_calib::model::{IntrinsicParams, project, rotation_from_vector, vector_from_rotation};
 use gesticam_calib::mono::View;
 use gesticam_calib::points_csv;
-use gesticam_host::calibrate_cmd::{CalibrateArgs, execute};
+use gesticam_host::calibrate::{CalibrateArgs, execute};
 use std::path::{Path, PathBuf};
 
 struct Tmp(PathBuf);

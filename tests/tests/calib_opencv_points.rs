@@ -5,7 +5,7 @@
 //! closely; and OpenCV's own YAML must import and re-export exactly.
 
 use gesticam_calib::opencv_yaml::{self, OpenCvStereo};
-use gesticam_host::calibrate_cmd::{CalibrateArgs, execute};
+use gesticam_host::calibrate::{CalibrateArgs, execute};
 use std::path::Path;
 
 fn vectors(name: &str) -> String {

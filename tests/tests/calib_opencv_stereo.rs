@@ -8,7 +8,7 @@
 
 use gesticam_calib::rig_file;
 use gesticam_core::camera::StereoRig;
-use gesticam_host::calibrate_cmd::{CalibrateArgs, Outcome, execute, report_json};
+use gesticam_host::calibrate::{CalibrateArgs, Outcome, execute, report_json};
 use std::path::{Path, PathBuf};
 
 fn data() -> Option<PathBuf> {

@@ -25,8 +25,8 @@ proptest! {
         let _ = SkinModel::from_postcard(&bytes);
         let _ = VectorFile::parse(&bytes);
         let text = String::from_utf8_lossy(&bytes);
-        let _ = gesticam_host::msrc12::parse_csv(text.as_bytes(), Path::new("fuzz.csv"));
-        let _ = gesticam_host::msrc12::parse_tagstream(text.as_bytes(), Path::new("fuzz.tagstream"));
+        let _ = gesticam_host::recognition::msrc12::parse_csv(text.as_bytes(), Path::new("fuzz.csv"));
+        let _ = gesticam_host::recognition::msrc12::parse_tagstream(text.as_bytes(), Path::new("fuzz.tagstream"));
         let _ = gesticam_calib::rig_file::from_toml(&text, Path::new("fuzz.toml"));
     }
 

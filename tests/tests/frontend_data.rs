@@ -4,8 +4,9 @@
 use gesticam_core::background::BackgroundParams;
 use gesticam_core::blobs::{self, BlobParams, Blobs};
 use gesticam_core::image::{LabelMapMut, Mask};
-use gesticam_host::background_cmd::{ModelKind, eval};
-use gesticam_host::{data, skin_cmd};
+use gesticam_host::data;
+use gesticam_host::frontend::background::{ModelKind, eval};
+use gesticam_host::frontend::skin;
 
 /// OpenCV MOG2's F-measure with its defaults on frames 470–1000 (shared/README.md).
 const MOG2_F: f64 = 0.670;
@@ -42,9 +43,9 @@ fn skin_block_cross_validation_f1() {
     let Some(table) = data::find("skin/uci-skin-nonskin-dev.txt", "skin_block_cv").unwrap() else {
         return;
     };
-    let samples = skin_cmd::load_table(&table).unwrap();
+    let samples = skin::load_table(&table).unwrap();
     assert_eq!(samples.len(), 122_529);
-    let (folds, pooled) = skin_cmd::cross_validate(&samples, 5, 0.5).unwrap();
+    let (folds, pooled) = skin::cross_validate(&samples, 5, 0.5).unwrap();
     println!(
         "pooled F1 {:.4}, folds {:?}",
         pooled.f1,
@@ -149,11 +150,14 @@ fn truncated_and_missing_images_name_the_file() {
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("in000001.jpg");
     std::fs::write(&p, b"\xff\xd8\xff\xe0 not really a jpeg").unwrap();
-    let e = format!("{:#}", gesticam_host::frames::load_image(&p).unwrap_err());
+    let e = format!(
+        "{:#}",
+        gesticam_host::frontend::frames::load_image(&p).unwrap_err()
+    );
     assert!(e.contains("in000001.jpg"), "{e}");
     let e = format!(
         "{:#}",
-        gesticam_host::frames::load_input(&dir.join("nope")).unwrap_err()
+        gesticam_host::frontend::frames::load_input(&dir.join("nope")).unwrap_err()
     );
     assert!(e.contains("nope"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
@@ -184,17 +188,17 @@ fn skin_trains_from_marked_images() {
     });
     img.save(imgs.join("a.png")).unwrap();
     mask.save(masks.join("a.png")).unwrap();
-    let samples = skin_cmd::load_marked(&imgs, &masks).unwrap();
+    let samples = skin::load_marked(&imgs, &masks).unwrap();
     assert_eq!(samples.len(), 24, "the unmarked row is skipped");
-    let m = skin_cmd::train(&samples);
-    let (_, u, v) = gesticam_host::color::rgb_to_yuv(224, 172, 140);
+    let m = skin::train(&samples);
+    let (_, u, v) = gesticam_host::frontend::color::rgb_to_yuv(224, 172, 140);
     assert_eq!(m.probability(u, v), 1.0);
     assert_eq!(m.probability(128, 128), 0.0);
     // a mask with a value that is not 0/128/255 is an error naming the file
     image::GrayImage::from_pixel(8, 4, image::Luma([7]))
         .save(masks.join("a.png"))
         .unwrap();
-    let e = format!("{:#}", skin_cmd::load_marked(&imgs, &masks).unwrap_err());
+    let e = format!("{:#}", skin::load_marked(&imgs, &masks).unwrap_err());
     assert!(e.contains("a.png") && e.contains("value 7"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }

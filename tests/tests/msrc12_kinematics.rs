@@ -3,8 +3,8 @@
 //! angle) then FK must reproduce elbow and wrist: median below 0.1 mm, no frame above 1 mm.
 
 use gesticam_core::kinematics::{self, ArmLengths, IkError};
-use gesticam_host::msrc12;
-use gesticam_host::torso::{Side, arm_in_torso};
+use gesticam_host::recognition::msrc12;
+use gesticam_host::recognition::torso::{Side, arm_in_torso};
 
 #[test]
 fn ik_then_fk_reproduces_msrc12_arms() {

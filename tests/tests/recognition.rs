@@ -3,9 +3,11 @@
 //! small model trained on four subjects recognises a fifth, unseen one.
 
 use gesticam_core::gestures::{Hand, Role};
-use gesticam_host::features::{self, FULL, PositionUnit, Sequence, TagFrame};
-use gesticam_host::model::{self, Model};
-use gesticam_host::train::{Optimizer, TrainConfig};
+use gesticam_host::recognition::dataset;
+use gesticam_host::recognition::features::{FULL, PositionUnit};
+use gesticam_host::recognition::model::{self, Model};
+use gesticam_host::recognition::sequence::{Sequence, TagFrame};
+use gesticam_host::recognition::train::{Optimizer, TrainConfig, fixed_rate};
 use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {
@@ -53,10 +55,14 @@ fn synthetic(subject: u32, g: u8, frames: usize) -> Sequence {
     }
 }
 
+/// The default configuration made quick for the synthetic sequences: one network set on
+/// windows scored every 3rd frame, two validation subjects, a fast Adam.
 fn quick_config() -> TrainConfig {
     TrainConfig {
-        // dense windows: six per stroke frame, so six times the 2000 negatives of the stride era
-        negatives: 12_000,
+        gate: fixed_rate(3),
+        ensemble: 1,
+        validation_subjects: 2,
+        negatives: 4_000,
         optimizer: Optimizer::Adam {
             lr: 0.005,
             batch: 16,
@@ -64,7 +70,7 @@ fn quick_config() -> TrainConfig {
             patience: 4,
             weight_decay: 1e-4,
         },
-        ..TrainConfig::round2()
+        ..TrainConfig::default()
     }
 }
 
@@ -208,7 +214,7 @@ fn model_round_trip_and_refusals() {
     );
     // a blob of another shape (a thesis-feature network where an all-feature one belongs)
     let thesis = TrainConfig {
-        features: gesticam_host::train::FeatureSet::Thesis,
+        features: gesticam_host::recognition::train::FeatureSet::Thesis,
         ..quick_config()
     };
     let small = model::train_on(&seqs, &[1, 2, 3, 4], &thesis, false).unwrap();
@@ -219,7 +225,7 @@ fn model_round_trip_and_refusals() {
     assert!(
         e.contains("layer 0")
             && e.contains("45x25")
-            && e.contains(&format!("{}x25", gesticam_host::train::I_FULL)),
+            && e.contains(&format!("{}x25", gesticam_host::recognition::train::I_FULL)),
         "{e}"
     );
     // a truncated int16 blob
@@ -248,7 +254,7 @@ fn ensembles_average_seeded_sets_and_bad_layouts_are_refused() {
         .flat_map(|s| (0..3).map(move |g| synthetic(s, g, 1800)))
         .collect();
     let stride = TrainConfig {
-        gate: gesticam_host::train::fixed_rate(6),
+        gate: gesticam_host::recognition::train::fixed_rate(6),
         negatives: 2000,
         ..quick_config()
     };
@@ -262,8 +268,10 @@ fn ensembles_average_seeded_sets_and_bad_layouts_are_refused() {
     assert_eq!(m.manifest.nets.len(), 28);
     assert_eq!(m.manifest.nets[1].f32_file, "g01_body.m1.f32.gcnn");
     // member 0 of each role is the single set's network, member 1 another one
-    let (gesticam_host::model::Nets::Full(a), gesticam_host::model::Nets::Full(b)) =
-        (&single.nets, &m.nets)
+    let (
+        gesticam_host::recognition::model::Nets::Full(a),
+        gesticam_host::recognition::model::Nets::Full(b),
+    ) = (&single.nets, &m.nets)
     else {
         panic!("all-feature models expected");
     };
@@ -347,7 +355,7 @@ fn tuning_rechooses_decision_settings_on_a_new_user_and_leaves_the_networks() {
     let (c, _) = tuned.evaluate(&user, false).unwrap();
     assert_eq!(
         new.validation_macro_f1,
-        gesticam_host::eval::present_macro_f1(&c)
+        gesticam_host::recognition::eval::present_macro_f1(&c)
     );
     assert_eq!(new.validation_macro_f1, t.chosen);
     // the gestures without a tag in the tuning set keep their threshold and refractory period
@@ -464,7 +472,7 @@ fn bad_files_are_refused_with_file_and_line() {
         .collect();
     let csv = dir.join("P1_1_1_p03.csv");
     std::fs::write(&csv, format!("{good}123 0.1 0.2 0.3\n")).unwrap();
-    let e = features::load_msrc12_sequence(&csv, None)
+    let e = dataset::load_msrc12_sequence(&csv, None)
         .unwrap_err()
         .to_string();
     assert!(
@@ -474,7 +482,7 @@ fn bad_files_are_refused_with_file_and_line() {
     std::fs::write(&csv, &good).unwrap();
     let tags = dir.join("P1_1_1_p03.tagstream");
     std::fs::write(&tags, "139167732109;G10 Change weapon\n").unwrap();
-    let e = features::load_msrc12_sequence(&csv, Some(&tags))
+    let e = dataset::load_msrc12_sequence(&csv, Some(&tags))
         .unwrap_err()
         .to_string();
     assert!(
@@ -482,7 +490,7 @@ fn bad_files_are_refused_with_file_and_line() {
         "{e}"
     );
     std::fs::write(&tags, "XQPCTick;Tag\n").unwrap();
-    assert!(features::load_msrc12_sequence(&csv, Some(&tags)).is_ok());
+    assert!(dataset::load_msrc12_sequence(&csv, Some(&tags)).is_ok());
     // a recording with a truncated frame line
     let rec = dir.join("r.gcrec");
     std::fs::write(
@@ -490,18 +498,22 @@ fn bad_files_are_refused_with_file_and_line() {
         "gesticam-recording 1\nsubject 1\nfeatures 9\nf 1 2 3 4 5 6 7 8\n",
     )
     .unwrap();
-    let e = features::load_dir(&dir, &[1]).unwrap_err().to_string();
-    // the folder holds a CSV, so it is read as MSRC-12; a recordings-only folder reads .gcrec
-    assert!(!e.is_empty());
+    let e = dataset::load_dir(&dir, &[1]).unwrap_err().to_string();
+    // the folder holds a CSV, so it is read as MSRC-12 (and has no sequence of subject 1); a
+    // recordings-only folder reads .gcrec
+    assert!(
+        e.contains(&dir.display().to_string()) && e.contains("no sequences of subjects [1]"),
+        "{e}"
+    );
     let d2 = tmp("rec");
     std::fs::copy(&rec, d2.join("r.gcrec")).unwrap();
-    let e = features::load_dir(&d2, &[1]).unwrap_err().to_string();
+    let e = dataset::load_dir(&d2, &[1]).unwrap_err().to_string();
     assert!(e.contains("r.gcrec:4") && e.contains("truncated"), "{e}");
 }
 
 #[test]
 fn roles_are_one_per_gesture_plus_phases() {
-    let r = gesticam_host::train::roles(&TrainConfig::better());
+    let r = gesticam_host::recognition::train::roles(&TrainConfig::better());
     assert_eq!(r.len(), 14);
     assert_eq!(
         r[0],
@@ -519,15 +531,17 @@ fn msrc12_unseen_subject() {
     let Some(dir) = gesticam_host::data::find("msrc12", "recognition").unwrap() else {
         return;
     };
-    let seqs = features::load_msrc12(&dir, &[1, 2, 3, 4, 5]).unwrap();
+    let seqs = dataset::load_msrc12(&dir, &[1, 2, 3, 4, 5]).unwrap();
     let cfg = TrainConfig {
+        ensemble: 1,
         negatives: 6000,
-        ..TrainConfig::round2()
+        validation_subjects: 2,
+        ..TrainConfig::default()
     };
     let m = model::train_on(&seqs, &[1, 2, 3, 4], &cfg, false).unwrap();
     let test: Vec<Sequence> = seqs.into_iter().filter(|s| s.subject == 5).collect();
     let (c, ns) = m.evaluate(&test, false).unwrap();
-    let s = gesticam_host::eval::scores(&c);
+    let s = gesticam_host::recognition::eval::scores(&c);
     println!(
         "train p01-p04 (p03-p04 validation), test p05: macro-F1 {:.3}, arms {:.3}, {:.1} µs/frame",
         s.macro_f1,
@@ -545,7 +559,7 @@ fn msrc12_unseen_subject() {
         s.instance_accuracy_peak
     );
     let (cq, _) = m.evaluate(&test, true).unwrap();
-    let sq = gesticam_host::eval::scores(&cq);
+    let sq = gesticam_host::recognition::eval::scores(&cq);
     assert!(
         (sq.macro_f1 - s.macro_f1).abs() < 0.1,
         "int16 {} vs f32 {}",
@@ -556,7 +570,8 @@ fn msrc12_unseen_subject() {
 
 #[test]
 fn cv_pools_the_folds_and_reports_their_counts() {
-    use gesticam_host::recognize_cmd::{CvArgs, cv_rows};
+    use gesticam_host::recognition::cv::cv_rows;
+    use gesticam_host::recognition::train::presets;
     let dir = tmp("cv");
     let rec = dir.join("rec");
     std::fs::create_dir_all(&rec).unwrap();
@@ -565,7 +580,7 @@ fn cv_pools_the_folds_and_reports_their_counts() {
         for g in 0..3u8 {
             let seq = synthetic(s, g, 1800);
             tags[g as usize] += seq.tags.len() as u32;
-            let text = gesticam_host::recording::to_text(&seq, FULL);
+            let text = gesticam_host::recognition::recording::to_text(&seq, FULL);
             std::fs::write(rec.join(format!("syn_{g}_p{s:02}.gcrec")), text).unwrap();
         }
     }
@@ -577,14 +592,8 @@ fn cv_pools_the_folds_and_reports_their_counts() {
          max_epochs = 20\npatience = 4\nweight_decay = 0.0001\n",
     )
     .unwrap();
-    let args = |fold_size: usize| CvArgs {
-        msrc12: rec.clone(),
-        subjects: "1-3".into(),
-        fold_size,
-        configs: cfg.display().to_string(),
-        json: true,
-    };
-    let rows = cv_rows(&args(1)).unwrap();
+    let quick = presets::named_or_file(&cfg.display().to_string()).unwrap();
+    let rows = cv_rows(&rec, &[1, 2, 3], 1, std::slice::from_ref(&quick)).unwrap();
     assert_eq!(rows.len(), 1);
     let r = &rows[0];
     assert_eq!(r.config, "quick");
@@ -612,16 +621,18 @@ fn cv_pools_the_folds_and_reports_their_counts() {
     let matched: u32 = r.per_gesture.iter().map(|p| p.matched).sum();
     assert!(matched * 2 > tags.iter().sum::<u32>(), "{matched} matched");
     // bad input is refused by name
-    let e = format!("{:#}", cv_rows(&args(3)).unwrap_err());
-    assert!(e.contains("--fold-size"), "{e}");
+    let e = format!("{:#}", cv_rows(&rec, &[1, 2, 3], 3, &[quick]).unwrap_err());
+    assert!(
+        e.contains("3 subjects in folds of 3") && e.contains("--fold-size"),
+        "{e}"
+    );
     let e = format!(
         "{:#}",
-        cv_rows(&CvArgs {
-            configs: "no-such-config".into(),
-            ..args(1)
-        })
-        .unwrap_err()
+        presets::named_or_file("no-such-config").unwrap_err()
     );
-    assert!(e.contains("no-such-config"), "{e}");
+    assert!(
+        e.contains("\"no-such-config\"") && e.contains("better"),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

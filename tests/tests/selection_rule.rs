@@ -1,6 +1,8 @@
-//! `scripts/paired_test.py`, the selection rule BENCHMARKS.md applies to candidate
+//! `tools/paired_test.py`, the selection rule the tuning rounds (docs/rounds/) apply to candidate
 //! configurations, on made-up `gesticam cv --json` files: a clear gain passes, a gain on one
-//! figure only or a screening loss does not, and bad input is refused with status 2.
+//! figure only or a screening loss does not, and bad input is refused with status 2. It needs
+//! `python3`; without it the test says it was skipped, unless `GESTICAM_REQUIRE_TOOLS=1`
+//! (set by `scripts/test`, so CI runs it), when a missing `python3` fails.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -27,7 +29,7 @@ fn cv_files(d: &Path, name: &str, figures: &[(u32, f64, f64)]) {
 
 /// Runs the script; `None` when there is no `python3` to run it with.
 fn rule(d: &Path, cand: &str, seeds: &str) -> Option<(i32, String)> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/paired_test.py");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tools/paired_test.py");
     let out = Command::new("python3")
         .arg(script)
         .arg("--baseline")
@@ -90,7 +92,11 @@ fn the_selection_rule_passes_clear_gains_only() {
         ],
     );
     let Some((code, out)) = rule(&d, "gain", "5-8") else {
-        eprintln!("skipped: no python3 to run scripts/paired_test.py with");
+        assert!(
+            std::env::var("GESTICAM_REQUIRE_TOOLS").is_err(),
+            "GESTICAM_REQUIRE_TOOLS=1 but there is no python3 to run tools/paired_test.py with"
+        );
+        eprintln!("skipped: no python3 to run tools/paired_test.py with");
         return;
     };
     assert_eq!(code, 0, "{out}");

@@ -9,10 +9,15 @@
 //!
 //! ## File layout (little-endian)
 //! ```text
-//! header:  magic "GCVT" | version u16 | reserved u16 | total_len u32 | records u32
+//! header:  magic "GCVT" | version u16 | reserved u16 | total_len u32 | records u32 | crc32 u32
 //! record:  group u16 | input_len u32 | output_len u32 | input | output
 //! ```
-//! Guarantees: [`VectorFile::parse`] checks the header and every record's bounds once; iterating
+//! `crc32` is [`crate::crc::crc32`] of the first 16 header bytes followed by everything after
+//! the header ([`file_crc`]), so a flipped bit anywhere in the file is caught before any vector
+//! runs.
+//!
+//! Guarantees: [`VectorFile::parse`] checks the header, the checksum and every record's bounds
+//! once ([`VectorFile::parse_exact`] also refuses bytes after `total_len`); iterating
 //! afterwards cannot read outside the buffer. `compute` never panics on any input bytes: a short
 //! or malformed input is [`VectorError::Truncated`] / [`VectorError::BadInput`].
 //!
@@ -30,11 +35,11 @@ pub mod recog;
 
 /// Magic bytes of a vector file.
 pub const MAGIC: [u8; 4] = *b"GCVT";
-/// Format version of the vector file (2: the `gestures` group carries the decider's
-/// per-gesture early frames).
-pub const VERSION: u16 = 2;
+/// Format version of the vector file (3: a CRC-32 in the header, the gate without staggered
+/// copies; see CHANGELOG.md).
+pub const VERSION: u16 = 3;
 /// Header size in bytes.
-pub const HEADER_LEN: usize = 16;
+pub const HEADER_LEN: usize = 20;
 /// Record header size in bytes.
 pub const RECORD_HEADER_LEN: usize = 10;
 
@@ -57,6 +62,18 @@ pub enum VectorError {
     UnknownGroup(u16),
     /// The caller-lent [`Work`] is smaller than the vector needs.
     WorkTooSmall,
+    /// The records do not match the header's checksum (the file is damaged).
+    Checksum {
+        /// The checksum in the header.
+        stored: u32,
+        /// The checksum of the records.
+        computed: u32,
+    },
+    /// Bytes follow the `total_len` the header states ([`VectorFile::parse_exact`]).
+    TrailingBytes {
+        /// How many.
+        extra: usize,
+    },
 }
 
 impl fmt::Display for VectorError {
@@ -69,6 +86,16 @@ impl fmt::Display for VectorError {
             VectorError::OutputFull => write!(f, "vector output buffer too small"),
             VectorError::UnknownGroup(g) => write!(f, "unknown vector group {g}"),
             VectorError::WorkTooSmall => write!(f, "working memory too small for this vector"),
+            VectorError::Checksum { stored, computed } => write!(
+                f,
+                "vector file is damaged: checksum {computed:08x}, header says {stored:08x}"
+            ),
+            VectorError::TrailingBytes { extra } => {
+                write!(
+                    f,
+                    "{extra} bytes after the end the vector file's header states"
+                )
+            }
         }
     }
 }
@@ -380,8 +407,22 @@ pub struct VectorFile<'a> {
 }
 
 impl<'a> VectorFile<'a> {
-    /// Checks the header and that every record lies inside `bytes`. `bytes` may be longer than
-    /// the file (the board hands over a whole RAM window); `total_len` bounds it.
+    /// [`VectorFile::parse`] of a buffer that must hold exactly one file: bytes after
+    /// `total_len` are [`VectorError::TrailingBytes`] (a file read from disk).
+    pub fn parse_exact(bytes: &'a [u8]) -> Result<Self, VectorError> {
+        let f = Self::parse(bytes)?;
+        let total = HEADER_LEN + f.body.len();
+        if bytes.len() > total {
+            return Err(VectorError::TrailingBytes {
+                extra: bytes.len() - total,
+            });
+        }
+        Ok(f)
+    }
+
+    /// Checks the header, the checksum and that every record lies inside `bytes`. `bytes` may
+    /// be longer than the file (the board hands over a whole RAM window); `total_len` bounds
+    /// it.
     pub fn parse(bytes: &'a [u8]) -> Result<Self, VectorError> {
         let mut r = Reader::new(bytes);
         if r.bytes(4).map_err(|_| VectorError::BadMagic)? != MAGIC {
@@ -394,8 +435,13 @@ impl<'a> VectorFile<'a> {
         let _reserved = r.u16()?;
         let total = r.u32()? as usize;
         let records = r.u32()?;
+        let stored = r.u32()?;
         let file = bytes.get(..total).ok_or(VectorError::Truncated)?;
         let body = file.get(HEADER_LEN..).ok_or(VectorError::Truncated)?;
+        let computed = file_crc(file);
+        if computed != stored {
+            return Err(VectorError::Checksum { stored, computed });
+        }
         let vf = VectorFile { body, records };
         let mut n = 0u32;
         let mut it = vf.iter_checked();
@@ -518,13 +564,31 @@ pub fn check_all(
     total
 }
 
-/// Writes a vector-file header for `records` records and `total_len` bytes into `out[..16]`.
-pub fn write_header(out: &mut Writer<'_>, total_len: u32, records: u32) -> Result<(), VectorError> {
+/// The checksum a vector file's header carries: CRC-32 of `file[..16]` (the header before the
+/// checksum field) then of `file[HEADER_LEN..]` (the records). 0 for a file shorter than its
+/// header.
+pub fn file_crc(file: &[u8]) -> u32 {
+    match (file.get(..HEADER_LEN - 4), file.get(HEADER_LEN..)) {
+        (Some(head), Some(body)) => crate::crc::crc32_update(crate::crc::crc32(head), body),
+        _ => 0,
+    }
+}
+
+/// Writes a vector-file header for `records` records and `total_len` bytes into
+/// `out[..HEADER_LEN]`, with `crc32` the file's checksum ([`file_crc`]; write 0 first and
+/// patch it in once the records follow).
+pub fn write_header(
+    out: &mut Writer<'_>,
+    total_len: u32,
+    records: u32,
+    crc32: u32,
+) -> Result<(), VectorError> {
     out.bytes(&MAGIC)?;
     out.u16(VERSION)?;
     out.u16(0)?;
     out.u32(total_len)?;
-    out.u32(records)
+    out.u32(records)?;
+    out.u32(crc32)
 }
 
 /// Writes one record header; the caller appends `input` and `output`.
@@ -547,36 +611,6 @@ mod tests {
 
     /// The committed vectors, as every consumer reads them.
     const FILE: &[u8] = include_bytes!("../../../tests/vectors/core.gcv");
-
-    #[test]
-    fn a_peak_picking_decider_is_refused_not_dropped() {
-        use crate::gestures::{DeciderConfig, HandRule, PoseNorm};
-        let settings = |peak_frames| recog::RecogSettings {
-            fixed: false,
-            gate: crate::gate::GateConfig::default(),
-            norm: PoseNorm::IDENTITY,
-            decider: DeciderConfig {
-                threshold: [0.5; recog::GESTURES],
-                refractory_frames: 5,
-                use_phase: false,
-                rule: [HandRule::Either; recog::GESTURES],
-                delay_frames: 0,
-                gesture_refractory_frames: [0; recog::GESTURES],
-                gesture_early_frames: [0; recog::GESTURES],
-                smoothing: 0.0,
-                peak_frames,
-            },
-            ensemble: 1,
-        };
-        let mut buf = std::vec![0u8; 1 << 12];
-        let mut w = Writer::new(&mut buf);
-        assert!(recog::encode_gestures(&mut w, &settings(0), &[], &[]).is_ok());
-        let mut w = Writer::new(&mut buf);
-        assert_eq!(
-            recog::encode_gestures(&mut w, &settings(9), &[], &[]),
-            Err(VectorError::BadInput)
-        );
-    }
 
     #[test]
     fn committed_vectors_recompute_identically() {
@@ -687,11 +721,18 @@ mod tests {
         let mut v = FILE.to_vec();
         v[4] = 9;
         assert_eq!(VectorFile::parse(&v).unwrap_err(), VectorError::Version(9));
-        // flip one bit of the last expected output byte: parse succeeds, the check sees it
+        // one flipped bit of the last expected output byte: the checksum refuses the file
         let mut v = FILE.to_vec();
         let last = v.len() - 1;
         v[last] ^= 1;
-        let f = VectorFile::parse(&v).unwrap();
+        assert!(matches!(
+            VectorFile::parse(&v).unwrap_err(),
+            VectorError::Checksum { .. }
+        ));
+        // with the checksum made right again the file parses and the check sees the change
+        let crc = file_crc(&v);
+        v[HEADER_LEN - 4..HEADER_LEN].copy_from_slice(&crc.to_le_bytes());
+        let f = VectorFile::parse_exact(&v).unwrap();
         let mut scratch = std::vec![0u8; 1 << 20];
         let (mut a, mut b, mut c, mut d, mut e) = test_work();
         let mut work = Work {
@@ -703,6 +744,14 @@ mod tests {
         };
         let (n, same) = check_all(&f, &mut scratch, &mut work, || 0, |_| {});
         assert_eq!(same + 1, n);
+        // a window longer than the file parses (the board's RAM window); exactly is refused
+        let mut longer = FILE.to_vec();
+        longer.extend_from_slice(&[0xAA; 7]);
+        assert!(VectorFile::parse(&longer).is_ok());
+        assert_eq!(
+            VectorFile::parse_exact(&longer).unwrap_err(),
+            VectorError::TrailingBytes { extra: 7 }
+        );
     }
 
     type TestWork = (

@@ -9,12 +9,10 @@
 //!   window the int16 score, the f32 score and a byte that is 1 when they differ by at most the
 //!   int16 network's stated bound. Host and board must agree bit for bit on all of it.
 //! - `gestures` (22) — the whole recogniser on a feature sequence. Input: a format byte (0 f32,
-//!   1 int16), gate (lower, upper f32; idle, min interval, interleave u32), standardisation (`FEATURES`
+//!   1 int16), gate (lower, upper f32; idle, min interval u32), standardisation (`FEATURES`
 //!   means, `FEATURES` reciprocal deviations), decider (`GESTURES` thresholds f32, refractory
 //!   u32, delay u32, use-phase u8, `GESTURES` hand-rule bytes, `GESTURES` per-gesture refractory
-//!   u32, `GESTURES` per-gesture early frames u32, smoothing f32; peak picking is not carried:
-//!   encoding a decider with `peak_frames`
-//!   other than 0 fails with `BadInput`), the ensemble size `e` (u8, 1 to [`MAX_ENSEMBLE`]), `m` u32 networks
+//!   u32, `GESTURES` per-gesture early frames u32, smoothing f32), the ensemble size `e` (u8, 1 to [`MAX_ENSEMBLE`]), `m` u32 networks
 //!   each `(role kind u8, gesture u8, hand u8, blob)` — role-major: each run of `e` consecutive
 //!   networks is one role's ensemble ([`crate::mlp::Mean`]) and must name one role — then `t`
 //!   u32 frames each `present u8` then (if 1) `FEATURES` f32.
@@ -137,15 +135,10 @@ pub fn encode_gestures(
     nets: &[(Role, &[u8])],
     frames: &[Option<[f32; FEATURES]>],
 ) -> Result<(), VectorError> {
-    if s.decider.peak_frames != 0 {
-        // not in this vector format: the board would run without peak picking
-        return Err(VectorError::BadInput);
-    }
     w.u8(u8::from(s.fixed))?;
     w.f32s(&[s.gate.lower, s.gate.upper])?;
     w.u32(s.gate.idle_frames)?;
     w.u32(s.gate.min_interval_frames)?;
-    w.u32(s.gate.interleave)?;
     w.f32s(&s.norm.mean)?;
     w.f32s(&s.norm.inv_std)?;
     w.f32s(&s.decider.threshold)?;
@@ -287,7 +280,6 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
         upper,
         idle_frames: r.u32()?,
         min_interval_frames: r.u32()?,
-        interleave: r.u32()?,
     };
     let norm = PoseNorm {
         mean: r.f32s::<FEATURES>()?,
@@ -357,7 +349,6 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
                 gesture_refractory_frames,
                 gesture_early_frames,
                 smoothing,
-                peak_frames: 0,
             },
             ensemble,
         },

@@ -1,0 +1,196 @@
+//! Reading frames for the pipeline: a folder of images (PNG, JPEG; sorted by file name) or a
+//! Y4M file (4:2:2 or 4:2:0, 8-bit; chroma upsampled vertically by repetition for 4:2:0),
+//! delivered as packed YUYV. RGB images go through the BT.601 matrix of [`crate::frontend::color`]; Y4M is
+//! already YUV and passes through.
+
+use crate::frontend::color::rgb_to_yuyv;
+use anyhow::{Context, Result, bail};
+use std::path::{Path, PathBuf};
+
+/// One decoded frame.
+#[derive(Clone, Debug)]
+pub struct YuyvImage {
+    /// Name (the image's file name, or `frame<NNNNNN>` for Y4M).
+    pub name: String,
+    /// Width in pixels (even).
+    pub width: u16,
+    /// Height in pixels.
+    pub height: u16,
+    /// Packed YUYV, `2·width·height` bytes.
+    pub data: Vec<u8>,
+}
+
+/// The image files of a folder, sorted by name.
+pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+                matches!(
+                    e.to_ascii_lowercase().as_str(),
+                    "png" | "jpg" | "jpeg" | "bmp"
+                )
+            })
+        })
+        .collect();
+    v.sort();
+    if v.is_empty() {
+        bail!("{}: no .png/.jpg images", dir.display());
+    }
+    Ok(v)
+}
+
+/// Decodes one image to YUYV (an odd width is an error: YUYV pairs pixels).
+pub fn load_image(path: &Path) -> Result<YuyvImage> {
+    let img = image::open(path)
+        .with_context(|| format!("{}: cannot decode image", path.display()))?
+        .to_rgb8();
+    let (w, h) = img.dimensions();
+    if w % 2 != 0 || w > u16::MAX as u32 || h > u16::MAX as u32 || w == 0 || h == 0 {
+        bail!(
+            "{}: {w}x{h} cannot be a YUYV frame (width must be even and non-zero)",
+            path.display()
+        );
+    }
+    let mut data = Vec::new();
+    rgb_to_yuyv(img.as_raw(), w as usize, h as usize, &mut data);
+    Ok(YuyvImage {
+        name: path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        width: w as u16,
+        height: h as u16,
+        data,
+    })
+}
+
+/// Decodes every frame of a Y4M file.
+pub fn load_y4m(path: &Path) -> Result<Vec<YuyvImage>> {
+    let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let mut dec = y4m::decode(std::io::BufReader::new(f))
+        .map_err(|e| anyhow::anyhow!("{}: not a Y4M stream: {e}", path.display()))?;
+    let (w, h) = (dec.get_width(), dec.get_height());
+    let cs = dec.get_colorspace();
+    let vsub = match cs {
+        y4m::Colorspace::C422 => 1,
+        y4m::Colorspace::C420
+        | y4m::Colorspace::C420jpeg
+        | y4m::Colorspace::C420paldv
+        | y4m::Colorspace::C420mpeg2 => 2,
+        other => bail!(
+            "{}: colour space {other:?} not supported (8-bit 4:2:2 or 4:2:0)",
+            path.display()
+        ),
+    };
+    if w % 2 != 0 || w == 0 || h == 0 || w > u16::MAX as usize || h > u16::MAX as usize {
+        bail!("{}: {w}x{h} cannot be a YUYV frame", path.display());
+    }
+    let mut out = Vec::new();
+    loop {
+        let frame = match dec.read_frame() {
+            Ok(f) => f,
+            Err(y4m::Error::EOF) => break,
+            Err(e) => bail!("{}: frame {}: {e}", path.display(), out.len() + 1),
+        };
+        let (yp, up, vp) = (
+            frame.get_y_plane(),
+            frame.get_u_plane(),
+            frame.get_v_plane(),
+        );
+        let cw = w / 2;
+        let ch = h.div_ceil(vsub);
+        if yp.len() < w * h || up.len() < cw * ch || vp.len() < cw * ch {
+            bail!("{}: frame {} is truncated", path.display(), out.len() + 1);
+        }
+        let mut data = Vec::with_capacity(2 * w * h);
+        for y in 0..h {
+            let cy = y / vsub;
+            for x in 0..cw {
+                data.extend_from_slice(&[
+                    yp[y * w + 2 * x],
+                    up[cy * cw + x],
+                    yp[y * w + 2 * x + 1],
+                    vp[cy * cw + x],
+                ]);
+            }
+        }
+        out.push(YuyvImage {
+            name: format!("frame{:06}", out.len() + 1),
+            width: w as u16,
+            height: h as u16,
+            data,
+        });
+    }
+    if out.is_empty() {
+        bail!("{}: no frames", path.display());
+    }
+    Ok(out)
+}
+
+/// Frames from a folder of images or a `.y4m` file.
+pub fn load_input(input: &Path) -> Result<Vec<YuyvImage>> {
+    if input.is_dir() {
+        let files = image_files(input)?;
+        let frames: Result<Vec<_>> = files.iter().map(|p| load_image(p)).collect();
+        let frames = frames?;
+        if let Some(f) = frames
+            .iter()
+            .find(|f| (f.width, f.height) != (frames[0].width, frames[0].height))
+        {
+            bail!(
+                "{}: frame {} is {}x{}, the first is {}x{}",
+                input.display(),
+                f.name,
+                f.width,
+                f.height,
+                frames[0].width,
+                frames[0].height
+            );
+        }
+        Ok(frames)
+    } else if input.extension().is_some_and(|e| e == "y4m") {
+        load_y4m(input)
+    } else {
+        bail!(
+            "{}: neither a folder of images nor a .y4m file",
+            input.display()
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn y4m_422_and_420_become_yuyv() {
+        let dir = std::env::temp_dir().join(format!("gesticam-y4m-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (cs, tag) in [("422", 1usize), ("420jpeg", 2)] {
+            let p = dir.join(format!("t{cs}.y4m"));
+            let (w, h) = (4usize, 2usize);
+            let mut bytes = format!("YUV4MPEG2 W{w} H{h} F30:1 C{cs}\nFRAME\n").into_bytes();
+            bytes.extend((0..w * h).map(|i| i as u8));
+            let c = (w / 2) * (h / tag);
+            bytes.extend((0..c).map(|i| 100 + i as u8));
+            bytes.extend((0..c).map(|i| 200 + i as u8));
+            std::fs::write(&p, &bytes).unwrap();
+            let f = load_y4m(&p).unwrap();
+            assert_eq!(f.len(), 1);
+            assert_eq!(&f[0].data[..4], &[0, 100, 1, 200]);
+            let row1 = &f[0].data[8..12];
+            if tag == 1 {
+                assert_eq!(row1, &[4, 102, 5, 202]);
+            } else {
+                assert_eq!(row1, &[4, 100, 5, 200]);
+            }
+            // truncated file: a clear error naming it
+            std::fs::write(&p, &bytes[..bytes.len() - 3]).unwrap();
+            let e = load_y4m(&p).unwrap_err().to_string();
+            assert!(e.contains(&p.display().to_string()), "{e}");
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

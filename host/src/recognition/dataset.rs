@@ -1,0 +1,131 @@
+//! Folders of labelled sequences: MSRC-12 skeletons (`.csv[.gz]` with `.tagstream`) or
+//! gesticam recordings (`.gcrec`), chosen by subject.
+
+use crate::recognition::features::{PositionUnit, skeleton_features};
+use crate::recognition::msrc12;
+use crate::recognition::sequence::{Sequence, TagFrame};
+use anyhow::{Context, Result, bail};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The subject number of an MSRC-12 file name `..._pNN.csv[.gz]`.
+pub fn subject_of(path: &Path) -> Option<u32> {
+    let name = path.file_name()?.to_str()?;
+    let stem = name.split('.').next()?;
+    stem.rsplit('_').next()?.strip_prefix('p')?.parse().ok()
+}
+
+/// Parses a subject list such as `1-10`, `1,3,5-7`.
+pub fn parse_subjects(s: &str) -> Result<Vec<u32>> {
+    let mut out = Vec::new();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        if let Some((a, b)) = part.split_once('-') {
+            let (a, b): (u32, u32) = (
+                a.trim()
+                    .parse()
+                    .with_context(|| format!("subject range {part:?}"))?,
+                b.trim()
+                    .parse()
+                    .with_context(|| format!("subject range {part:?}"))?,
+            );
+            if a > b {
+                bail!("subject range {part:?} is empty");
+            }
+            out.extend(a..=b);
+        } else {
+            out.push(part.parse().with_context(|| format!("subject {part:?}"))?);
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    if out.is_empty() {
+        bail!("no subjects in {s:?}");
+    }
+    Ok(out)
+}
+
+/// Loads one MSRC-12 sequence (skeleton file and its tagstream).
+pub fn load_msrc12_sequence(csv: &Path, tags: Option<&Path>) -> Result<Sequence> {
+    let frames = msrc12::load_csv(csv)?;
+    let (features, body_scale) = skeleton_features(&frames);
+    let mut tf = Vec::new();
+    if let Some(t) = tags {
+        for tag in msrc12::load_tagstream(t)? {
+            if let Some(i) = msrc12::nearest_frame(&frames, tag.time) {
+                tf.push(TagFrame {
+                    frame: i,
+                    gesture: tag.gesture - 1,
+                });
+            }
+        }
+    }
+    let name = csv
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("?")
+        .trim_end_matches(".gz")
+        .trim_end_matches(".csv")
+        .to_string();
+    Ok(Sequence {
+        name,
+        subject: subject_of(csv).with_context(|| format!("{}: no _pNN subject", csv.display()))?,
+        frames: features,
+        tags: tf,
+        unit: PositionUnit::ShoulderWidth,
+        body_scale,
+    })
+}
+
+/// Every MSRC-12 sequence of `dir` whose subject is in `subjects`, in name order.
+pub fn load_msrc12(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
+    let list = msrc12::list_sequences(dir)?;
+    let chosen: Vec<(PathBuf, Option<PathBuf>)> = list
+        .into_iter()
+        .filter(|(c, _)| subject_of(c).is_some_and(|s| subjects.contains(&s)))
+        .collect();
+    if chosen.is_empty() {
+        bail!("{}: no sequences of subjects {subjects:?}", dir.display());
+    }
+    chosen
+        .iter()
+        .map(|(c, t)| load_msrc12_sequence(c, t.as_deref()))
+        .collect()
+}
+
+/// Loads sequences from a folder: MSRC-12 skeletons if it holds `.csv`/`.csv.gz` files, else
+/// gesticam recordings (`.gcrec`, see [`crate::recognition::recording`]).
+pub fn load_dir(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
+    if msrc12::list_sequences(dir).is_ok() {
+        load_msrc12(dir, subjects)
+    } else {
+        crate::recognition::recording::load_dir(dir, subjects)
+    }
+}
+
+/// [`load_dir`] with a one-line summary on standard error (sequences, frames, tags, seconds):
+/// what every recognition command prints after reading its data.
+pub fn load_reporting(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
+    let t0 = Instant::now();
+    let s = load_dir(dir, subjects)?;
+    eprintln!(
+        "loaded {} sequences, {} frames, {} tags in {:.1} s",
+        s.len(),
+        s.iter().map(|q| q.frames.len()).sum::<usize>(),
+        s.iter().map(|q| q.tags.len()).sum::<usize>(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn subjects_parse() {
+        assert_eq!(parse_subjects("1-3,7").unwrap(), vec![1, 2, 3, 7]);
+        assert!(parse_subjects("5-2").is_err());
+        assert!(parse_subjects("x").is_err());
+        assert_eq!(subject_of(Path::new("/a/P1_1_10_p06.csv.gz")), Some(6));
+    }
+}
