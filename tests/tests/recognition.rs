@@ -200,6 +200,36 @@ fn model_round_trip_and_refusals() {
         old.manifest.decider().unwrap().gesture_refractory_frames,
         [0; 12]
     );
+    // decision settings out of range, blobs outside the folder and features this build does
+    // not have: refused, naming the manifest and the field
+    let base: serde_json::Value = serde_json::from_str(&good).unwrap();
+    for (field, value, what) in [
+        ("thresholds", serde_json::json!(vec![2.0; 12]), "G1 is 2"),
+        ("thresholds", serde_json::json!(vec![-1.0; 12]), "G1 is -1"),
+        ("delay_frames", serde_json::json!(1_000_000_000u32), "delay_frames 1000000000"),
+        ("peak_frames", serde_json::json!(5), "peak picking of 5 frames"),
+    ] {
+        let mut v = base.clone();
+        v[field] = value;
+        std::fs::write(&mj, v.to_string()).unwrap();
+        let e = format!("{:#}", Model::load(&dir).err().unwrap());
+        assert!(e.contains("model.json") && e.contains(what), "{field}: {e}");
+    }
+    let mut v = base.clone();
+    v["gate"]["interleave"] = serde_json::json!(3);
+    std::fs::write(&mj, v.to_string()).unwrap();
+    let e = format!("{:#}", Model::load(&dir).err().unwrap());
+    assert!(e.contains("3 staggered gate copies"), "{e}");
+    for outside in ["/etc/passwd", "../../../etc/passwd", "sub/x.gcnn", ".."] {
+        let mut v = base.clone();
+        v["nets"][0]["f32_file"] = serde_json::json!(outside);
+        std::fs::write(&mj, v.to_string()).unwrap();
+        let e = format!("{:#}", Model::load(&dir).err().unwrap());
+        assert!(
+            e.contains("model.json") && e.contains("not a file name inside the model folder"),
+            "{outside}: {e}"
+        );
+    }
     std::fs::write(&mj, &good).unwrap();
 
     // a blob of another version

@@ -298,7 +298,7 @@ pub fn set_motion(frames: &mut [Option<[f32; FULL]>]) {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum PositionUnit {
-    /// Everything in the frame's own shoulder width (rounds 1–11).
+    /// Everything in the frame's own shoulder width.
     #[default]
     ShoulderWidth,
     /// The arm features in the person's arm length, measured causally on the frames where the

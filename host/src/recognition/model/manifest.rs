@@ -6,6 +6,7 @@
 //! stated range.
 
 use crate::recognition::features::GESTURES;
+use crate::recognition::train::config::MAX_DECISION_FRAMES;
 use crate::recognition::train::{FeatureSet, MAX_ENSEMBLE, TrainConfig};
 use anyhow::{Result, bail};
 use gesticam_core::gate::GateConfig;
@@ -124,6 +125,28 @@ impl Manifest {
         if !(0.0..1.0).contains(&self.smoothing) {
             bail!("smoothing {} is not in [0, 1)", self.smoothing);
         }
+        if let Some((g, t)) = self
+            .thresholds
+            .iter()
+            .enumerate()
+            .find(|(_, t)| !(t.is_finite() && (0.0..=1.0).contains(*t)))
+        {
+            bail!("thresholds: G{} is {t}, expected a score in [0, 1]", g + 1);
+        }
+        for (name, v) in [
+            ("refractory_frames", self.refractory_frames),
+            ("delay_frames", self.delay_frames),
+        ]
+        .into_iter()
+        .chain(
+            self.gesture_refractory_frames
+                .iter()
+                .map(|&v| ("gesture_refractory_frames", v)),
+        ) {
+            if v > MAX_DECISION_FRAMES {
+                bail!("{name} {v}: expected 0 to {MAX_DECISION_FRAMES} frames");
+            }
+        }
         Ok(DeciderConfig {
             threshold: core::array::from_fn(|g| self.thresholds[g]),
             refractory_frames: self.refractory_frames,
@@ -138,6 +161,24 @@ impl Manifest {
             }),
             smoothing: self.smoothing,
         })
+    }
+
+    /// Checks that every blob named is a plain file name inside the model folder (no path
+    /// separator, no `..`, not absolute), so loading a model reads only its own folder.
+    pub fn check_files(&self) -> Result<()> {
+        for e in &self.nets {
+            for f in [&e.f32_file, &e.q15_file] {
+                let plain = !f.is_empty()
+                    && !f.contains(['/', '\\', ':'])
+                    && f != "."
+                    && f != ".."
+                    && std::path::Path::new(f.as_str()).is_relative();
+                if !plain {
+                    bail!("blob file {f:?} is not a file name inside the model folder");
+                }
+            }
+        }
+        Ok(())
     }
 
     /// One role per group of `ensemble` networks.

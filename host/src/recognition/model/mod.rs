@@ -272,6 +272,16 @@ impl Model {
                 .or_insert(serde_json::to_value(PositionUnit::ShoulderWidth)?);
             c.entry("stroke_shift").or_insert(serde_json::json!([]));
         }
+        // decision features this build no longer has: a model that used them is refused
+        // rather than run differently
+        let copies = raw["gate"]["interleave"].as_u64().unwrap_or(1);
+        let peak = raw["peak_frames"].as_u64().unwrap_or(0);
+        if copies != 1 || peak != 0 {
+            bail!(
+                "{}: the model runs {copies} staggered gate copies and peak picking of {peak} frames, which this build does not have (see CHANGELOG.md, 2026-12-21); train it again",
+                p.display()
+            );
+        }
         let m: Manifest = serde_json::from_value(raw)
             .with_context(|| format!("{}: not a model manifest", p.display()))?;
         if m.format != FORMAT || !(1..=VERSION).contains(&m.version) {
@@ -293,6 +303,11 @@ impl Model {
         m.check_ensemble()
             .with_context(|| format!("{}", p.display()))?;
         m.decider().with_context(|| format!("{}", p.display()))?;
+        m.check_files()
+            .with_context(|| format!("{}", p.display()))?;
+        m.config
+            .validate()
+            .with_context(|| format!("{}: config", p.display()))?;
         fn read<const I: usize>(dir: &Path, m: &Manifest) -> Result<NetSet<I>> {
             let mut set = NetSet {
                 f32: Vec::new(),
