@@ -63,6 +63,12 @@ pub enum CameraError {
     },
     /// The image size is zero.
     EmptyImage,
+    /// The two cameras of a rig have different image sizes.
+    SizeMismatch,
+    /// The two cameras of a rig share one centre (no baseline to triangulate with).
+    NoBaseline,
+    /// Two rays are parallel: they meet nowhere.
+    ParallelRays,
 }
 
 impl fmt::Display for CameraError {
@@ -85,6 +91,11 @@ impl fmt::Display for CameraError {
                 write!(f, "undistortion did not converge (residual {residual})")
             }
             CameraError::EmptyImage => write!(f, "image size is zero"),
+            CameraError::SizeMismatch => write!(f, "the rig's cameras have different image sizes"),
+            CameraError::NoBaseline => {
+                write!(f, "the rig's cameras share one centre (no baseline)")
+            }
+            CameraError::ParallelRays => write!(f, "the rays are parallel"),
         }
     }
 }
@@ -239,6 +250,30 @@ impl Intrinsics {
             self.fx * xd + self.skew * yd + self.cx,
             self.fy * yd + self.cy,
         ]
+    }
+
+    /// The same camera at another image size (a sensor's binned or cropped-and-scaled mode):
+    /// focal lengths and skew scale with the size, the principal point keeps its place in the
+    /// image (pixel centres at integer coordinates: `c' = (c + ½)·s − ½`), distortion is
+    /// unchanged. Errors for a zero size.
+    pub fn scaled_to(&self, width: u16, height: u16) -> Result<Intrinsics, CameraError> {
+        if width == 0 || height == 0 || self.width == 0 || self.height == 0 {
+            return Err(CameraError::EmptyImage);
+        }
+        let sx = f32::from(width) / f32::from(self.width);
+        let sy = f32::from(height) / f32::from(self.height);
+        let k = Intrinsics {
+            fx: self.fx * sx,
+            fy: self.fy * sy,
+            cx: (self.cx + 0.5) * sx - 0.5,
+            cy: (self.cy + 0.5) * sy - 0.5,
+            skew: self.skew * sx,
+            distortion: self.distortion,
+            width,
+            height,
+        };
+        k.validate()?;
+        Ok(k)
     }
 
     /// Pixel → distorted normalised coordinates (inverse of [`Intrinsics::to_pixel`]; `fx`, `fy`
@@ -406,6 +441,70 @@ impl Camera {
     }
 }
 
+impl StereoRig {
+    /// Both cameras at another image size ([`Intrinsics::scaled_to`]); poses and height stay.
+    pub fn scaled_to(&self, width: u16, height: u16) -> Result<StereoRig, CameraError> {
+        Ok(StereoRig {
+            left: Camera::new(
+                self.left.intrinsics.scaled_to(width, height)?,
+                self.left.extrinsics,
+            )?,
+            right: Camera::new(
+                self.right.intrinsics.scaled_to(width, height)?,
+                self.right.extrinsics,
+            )?,
+            left_height_above_floor_mm: self.left_height_above_floor_mm,
+        })
+    }
+
+    /// Checks what the camera types cannot: the height above the floor is finite and not
+    /// negative, both cameras share one image size, and their centres are apart (a baseline).
+    pub fn check(&self) -> Result<(), CameraError> {
+        if !(self.left_height_above_floor_mm.is_finite() && self.left_height_above_floor_mm >= 0.0)
+        {
+            return Err(CameraError::NonFinite("left_height_above_floor_mm"));
+        }
+        let (l, r) = (&self.left.intrinsics, &self.right.intrinsics);
+        if (l.width, l.height) != (r.width, r.height) {
+            return Err(CameraError::SizeMismatch);
+        }
+        if !(self.left.centre_mm().sub(self.right.centre_mm()).norm() > 1.0) {
+            return Err(CameraError::NoBaseline);
+        }
+        Ok(())
+    }
+
+    /// The world point seen at pixel `left_px` of the left camera and `right_px` of the right
+    /// one: the midpoint of the two rays' closest approach, and that approach's length (mm; 0
+    /// for a perfect match, large for pixels that do not see one point). Errors when the rays
+    /// are parallel or the point lies behind a camera.
+    pub fn triangulate(
+        &self,
+        left_px: [f32; 2],
+        right_px: [f32; 2],
+    ) -> Result<(Vec3, f32), CameraError> {
+        let a = self.left.back_project(left_px[0], left_px[1])?;
+        let b = self.right.back_project(right_px[0], right_px[1])?;
+        let (da, db) = (a.direction, b.direction);
+        // closest points by cross products (no cancellation for nearly parallel rays, as the
+        // two rays of a narrow-baseline rig are): s = ((ob − oa) × db)·c / |c|², c = da × db
+        let c = da.cross(db);
+        let denom = c.dot(c);
+        if !(denom > 1e-12) {
+            return Err(CameraError::ParallelRays);
+        }
+        let ab = b.origin_mm.sub(a.origin_mm);
+        let s = ab.cross(db).dot(c) / denom;
+        let t = ab.cross(da).dot(c) / denom;
+        if !(s > 0.0 && t > 0.0) {
+            return Err(CameraError::BehindCamera { z_mm: s.min(t) });
+        }
+        let pa = a.origin_mm.add(da.scale(s));
+        let pb = b.origin_mm.add(db.scale(t));
+        Ok((pa.add(pb).scale(0.5), pa.sub(pb).norm()))
+    }
+}
+
 /// Magic bytes at the start of a rig blob.
 pub const RIG_MAGIC: [u8; 4] = *b"GCRG";
 /// Version of the rig blob layout; bumped on any change to the serialised types.
@@ -524,6 +623,71 @@ mod tests {
             width: 640,
             height: 480,
         }
+    }
+
+    fn rig() -> StereoRig {
+        StereoRig {
+            left: Camera::new(bouguet_left(), Extrinsics::IDENTITY).unwrap(),
+            right: Camera::new(
+                bouguet_left(),
+                Extrinsics {
+                    rotation: Mat3::from_rotation_vector(Vec3::new(0.004, 0.003, -0.004)),
+                    translation_mm: Vec3::new(-100.0, 1.2, 0.0),
+                },
+            )
+            .unwrap(),
+            left_height_above_floor_mm: 1500.0,
+        }
+    }
+
+    #[test]
+    fn triangulation_returns_the_point_both_pixels_see() {
+        let r = rig();
+        for p in [
+            Vec3::new(0.0, 0.0, 2500.0),
+            Vec3::new(-600.0, 400.0, 3000.0),
+            Vec3::new(350.0, -500.0, 1800.0),
+        ] {
+            let (l, rr) = (r.left.project(p).unwrap(), r.right.project(p).unwrap());
+            let (q, gap) = r.triangulate(l, rr).unwrap();
+            assert!(q.sub(p).norm() < 1.0 && gap < 0.5, "{p:?}: {q:?} gap {gap}");
+        }
+        // pixels that see no common point: a large gap, reported
+        let (_, gap) = r.triangulate([320.0, 100.0], [320.0, 400.0]).unwrap();
+        assert!(gap > 50.0, "gap {gap}");
+        r.check().unwrap();
+        let mut same = r;
+        same.right = same.left;
+        assert_eq!(same.check(), Err(CameraError::NoBaseline));
+        let mut nan = r;
+        nan.left_height_above_floor_mm = f32::NAN;
+        assert!(nan.check().is_err());
+    }
+
+    #[test]
+    fn a_scaled_camera_sees_the_same_scene_at_the_scaled_pixels() {
+        let full = Camera::new(bouguet_left(), Extrinsics::IDENTITY).unwrap();
+        let k = bouguet_left().scaled_to(320, 240).unwrap();
+        let half = Camera::new(k, Extrinsics::IDENTITY).unwrap();
+        for p in [
+            Vec3::new(0.0, 0.0, 2000.0),
+            Vec3::new(500.0, -300.0, 2200.0),
+        ] {
+            let (a, b) = (full.project(p).unwrap(), half.project(p).unwrap());
+            // pixel centres: half-size pixel u' covers full-size pixels 2u' and 2u' + 1
+            assert!((b[0] - (a[0] - 0.5) / 2.0).abs() < 1e-3, "{a:?} {b:?}");
+            assert!((b[1] - (a[1] - 0.5) / 2.0).abs() < 1e-3, "{a:?} {b:?}");
+        }
+        assert_eq!((k.width, k.height), (320, 240));
+        assert_eq!(
+            bouguet_left().scaled_to(0, 240),
+            Err(CameraError::EmptyImage)
+        );
+        let r = rig().scaled_to(160, 120).unwrap();
+        assert_eq!(r.right.intrinsics().width, 160);
+        let mut odd = rig();
+        odd.right = Camera::new(k, *odd.right.extrinsics()).unwrap();
+        assert_eq!(odd.check(), Err(CameraError::SizeMismatch));
     }
 
     #[test]

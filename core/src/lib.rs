@@ -10,11 +10,13 @@
 //! |---|---|---|
 //! | frames | [`image`] | a view that passed `new` never indexes out of bounds |
 //! | cameras | [`camera`] | projection and back-projection of a validated rig never divide by zero |
+//! | body model | [`body`] | limb lengths from the head's height; body frames of a yaw; arm frames |
 //! | arm model | [`kinematics`] | FK is total; IK returns a typed error for unreachable targets |
 //! | particles | [`particles`] | weights are finite, non-negative and sum to one after `normalize` |
 //! | output gate | [`gate`] | O(F) per pose, NaN poses are gaps, first pose always emitted |
 //! | networks | [`mlp`] | fixed-size inference, bit-identical host/board, int16 path within its bound |
 //! | gestures | [`gestures`] | causal; gaps and NaN never fire; re-arming and refractory period |
+//! | wiring | [`pipeline`] | one camera's front end; (the whole pipeline) |
 //! | test vectors | `vectors` (feature `vectors`) | one wire format read by core tests, the host and the board |
 //!
 //! ## Numbers
@@ -47,6 +49,7 @@ extern crate std;
 
 pub mod background;
 pub mod blobs;
+pub mod body;
 pub mod camera;
 pub mod crc;
 pub mod gate;
@@ -57,6 +60,7 @@ pub mod kinematics;
 pub mod math;
 pub mod mlp;
 pub mod particles;
+pub mod pipeline;
 pub mod skin;
 #[cfg(any(test, feature = "vectors"))]
 pub mod vectors;

@@ -9,6 +9,7 @@
 //! | calibration | [`calibrate`] | chessboard images, correspondences or OpenCV YAML → a rig |
 //! | front end | [`frontend`] | frames from files; background and skin stages, scored; beside OpenCV |
 //! | recognition | [`recognition`] | MSRC-12 and recordings → features → training → models → scores |
+//! | scenes | [`synth`] | stereo video with ground truth, rendered from real motion through a rig |
 //! | test vectors | [`vectors`] | the generator of the shared vectors core, host and board check |
 //!
 //! Each subcommand of `gesticam` is one `*_cmd` module (its arguments and `handle`);
@@ -20,6 +21,8 @@ pub mod cli;
 pub mod data;
 pub mod frontend;
 pub mod recognition;
+pub mod synth;
+pub mod tracker;
 pub mod vectors;
 
 pub mod background_cmd;
@@ -30,6 +33,8 @@ pub mod cv_cmd;
 pub mod eval_cmd;
 pub mod export_cmd;
 pub mod skin_cmd;
+pub mod synth_cmd;
+pub mod track_cmd;
 pub mod train_cmd;
 pub mod tune_cmd;
 pub mod vectors_cmd;

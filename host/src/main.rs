@@ -5,7 +5,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use gesticam_host::{
     background_cmd, bench_cmd, calibrate_cmd, config_cmd, cv_cmd, eval_cmd, export_cmd, skin_cmd,
-    train_cmd, tune_cmd, vectors_cmd,
+    synth_cmd, track_cmd, train_cmd, tune_cmd, vectors_cmd,
 };
 
 /// gesticam: arm-gesture recognition from a calibrated stereo pair.
@@ -35,6 +35,10 @@ enum Command {
     Cv(cv_cmd::Args),
     /// Training configurations: every setting as TOML, the presets.
     Config(config_cmd::Args),
+    /// Renders stereo scenes with ground truth from recorded or generated motion.
+    Synth(Box<synth_cmd::Args>),
+    /// 3D tracking: the front end and the tracker on rendered scenes or stereo video.
+    Track(track_cmd::Args),
     /// Writes MSRC-12 sequences as gesticam recordings (.gcrec).
     ExportRecording(export_cmd::Args),
     /// Benchmarks against peers, measured in the same run.
@@ -43,9 +47,17 @@ enum Command {
     Vectors(vectors_cmd::Args),
 }
 
-fn main() -> Result<()> {
+fn main() {
     gesticam_host::cli::quiet_on_broken_pipe();
-    match Cli::parse().command {
+    if let Err(e) = run(Cli::parse().command) {
+        // one line (the causes joined), no backtrace: what a user of a command expects
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run(command: Command) -> Result<()> {
+    match command {
         Command::Calibrate(a) => calibrate_cmd::handle(&a),
         Command::Background(a) => background_cmd::handle(&a),
         Command::Skin(a) => skin_cmd::handle(&a),
@@ -54,6 +66,8 @@ fn main() -> Result<()> {
         Command::Tune(a) => tune_cmd::handle(&a),
         Command::Cv(a) => cv_cmd::handle(&a),
         Command::Config(a) => config_cmd::handle(&a),
+        Command::Synth(a) => synth_cmd::handle(&a),
+        Command::Track(a) => track_cmd::handle(&a),
         Command::ExportRecording(a) => export_cmd::handle(&a),
         Command::Bench(a) => bench_cmd::handle(&a),
         Command::Vectors(a) => vectors_cmd::handle(&a),

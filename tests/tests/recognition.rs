@@ -206,8 +206,16 @@ fn model_round_trip_and_refusals() {
     for (field, value, what) in [
         ("thresholds", serde_json::json!(vec![2.0; 12]), "G1 is 2"),
         ("thresholds", serde_json::json!(vec![-1.0; 12]), "G1 is -1"),
-        ("delay_frames", serde_json::json!(1_000_000_000u32), "delay_frames 1000000000"),
-        ("peak_frames", serde_json::json!(5), "peak picking of 5 frames"),
+        (
+            "delay_frames",
+            serde_json::json!(1_000_000_000u32),
+            "delay_frames 1000000000",
+        ),
+        (
+            "peak_frames",
+            serde_json::json!(5),
+            "peak picking of 5 frames",
+        ),
     ] {
         let mut v = base.clone();
         v[field] = value;

@@ -20,6 +20,9 @@ pub fn camera_error_code(e: &CameraError) -> u8 {
         CameraError::NonFiniteInput => 5,
         CameraError::UndistortDiverged { .. } => 6,
         CameraError::EmptyImage => 7,
+        CameraError::SizeMismatch => 8,
+        CameraError::NoBaseline => 9,
+        CameraError::ParallelRays => 10,
     }
 }
 

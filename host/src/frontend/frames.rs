@@ -1,4 +1,5 @@
-//! Reading frames for the pipeline: a folder of images (PNG, JPEG; sorted by file name) or a
+//! Reading frames for the pipeline: a folder of images (PNG, JPEG, BMP, PNM, TIFF; sorted by
+//! file name) or a
 //! Y4M file (4:2:2 or 4:2:0, 8-bit; chroma upsampled vertically by repetition for 4:2:0),
 //! delivered as packed YUYV. RGB images go through the BT.601 matrix of [`crate::frontend::color`]; Y4M is
 //! already YUV and passes through.
@@ -20,32 +21,54 @@ pub struct YuyvImage {
     pub data: Vec<u8>,
 }
 
+/// File extensions read as images (lower case): PNG, JPEG, BMP, PNM (PGM, PPM, PBM, PAM) and
+/// TIFF.
+pub const IMAGE_EXTENSIONS: [&str; 10] = [
+    "png", "jpg", "jpeg", "bmp", "pgm", "ppm", "pbm", "pam", "tif", "tiff",
+];
+
+/// Decodes an image file to 8-bit RGB: grey, colour, palette and 16-bit images of any of the
+/// [`IMAGE_EXTENSIONS`] formats are converted (16-bit channels keep their top 8 bits). An image
+/// that does not decode whole — truncated, or not an image — is an error naming the file.
+pub fn load_image_rgb(path: &Path) -> Result<image::RgbImage> {
+    let img = image::ImageReader::open(path)
+        .with_context(|| format!("cannot open {}", path.display()))?
+        .with_guessed_format()
+        .with_context(|| format!("cannot read {}", path.display()))?
+        .decode()
+        .with_context(|| format!("{}: cannot decode image", path.display()))?;
+    let (w, h) = (img.width(), img.height());
+    if w == 0 || h == 0 {
+        bail!("{}: the image is empty ({w}x{h})", path.display());
+    }
+    Ok(img.to_rgb8())
+}
+
 /// The image files of a folder, sorted by name.
 pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("cannot list {}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
-            p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
-                matches!(
-                    e.to_ascii_lowercase().as_str(),
-                    "png" | "jpg" | "jpeg" | "bmp"
-                )
-            })
+            p.extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()))
         })
         .collect();
     v.sort();
     if v.is_empty() {
-        bail!("{}: no .png/.jpg images", dir.display());
+        bail!(
+            "{}: no images (looked for {})",
+            dir.display(),
+            IMAGE_EXTENSIONS.join(", ")
+        );
     }
     Ok(v)
 }
 
 /// Decodes one image to YUYV (an odd width is an error: YUYV pairs pixels).
 pub fn load_image(path: &Path) -> Result<YuyvImage> {
-    let img = image::open(path)
-        .with_context(|| format!("{}: cannot decode image", path.display()))?
-        .to_rgb8();
+    let img = load_image_rgb(path)?;
     let (w, h) = img.dimensions();
     if w % 2 != 0 || w > u16::MAX as u32 || h > u16::MAX as u32 || w == 0 || h == 0 {
         bail!(
@@ -66,33 +89,71 @@ pub fn load_image(path: &Path) -> Result<YuyvImage> {
     })
 }
 
-/// Decodes every frame of a Y4M file.
-pub fn load_y4m(path: &Path) -> Result<Vec<YuyvImage>> {
-    let f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let mut dec = y4m::decode(std::io::BufReader::new(f))
-        .map_err(|e| anyhow::anyhow!("{}: not a Y4M stream: {e}", path.display()))?;
-    let (w, h) = (dec.get_width(), dec.get_height());
-    let cs = dec.get_colorspace();
-    let vsub = match cs {
-        y4m::Colorspace::C422 => 1,
-        y4m::Colorspace::C420
-        | y4m::Colorspace::C420jpeg
-        | y4m::Colorspace::C420paldv
-        | y4m::Colorspace::C420mpeg2 => 2,
-        other => bail!(
-            "{}: colour space {other:?} not supported (8-bit 4:2:2 or 4:2:0)",
-            path.display()
-        ),
-    };
-    if w % 2 != 0 || w == 0 || h == 0 || w > u16::MAX as usize || h > u16::MAX as usize {
-        bail!("{}: {w}x{h} cannot be a YUYV frame", path.display());
+/// A Y4M file read frame by frame (8-bit 4:2:2 or 4:2:0), each frame delivered as packed
+/// YUYV: memory stays one frame whatever the video's length.
+pub struct Y4mReader {
+    dec: y4m::Decoder<std::io::BufReader<std::fs::File>>,
+    path: PathBuf,
+    width: usize,
+    height: usize,
+    vsub: usize,
+    frames: usize,
+}
+
+impl Y4mReader {
+    /// Opens `path` and reads its header.
+    pub fn open(path: &Path) -> Result<Y4mReader> {
+        let f =
+            std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+        let dec = y4m::decode(std::io::BufReader::new(f))
+            .map_err(|e| anyhow::anyhow!("{}: not a Y4M stream: {e}", path.display()))?;
+        let (w, h) = (dec.get_width(), dec.get_height());
+        let vsub = match dec.get_colorspace() {
+            y4m::Colorspace::C422 => 1,
+            y4m::Colorspace::C420
+            | y4m::Colorspace::C420jpeg
+            | y4m::Colorspace::C420paldv
+            | y4m::Colorspace::C420mpeg2 => 2,
+            other => bail!(
+                "{}: colour space {other:?} not supported (8-bit 4:2:2 or 4:2:0)",
+                path.display()
+            ),
+        };
+        if w % 2 != 0 || w == 0 || h == 0 || w > u16::MAX as usize || h > u16::MAX as usize {
+            bail!("{}: {w}x{h} cannot be a YUYV frame", path.display());
+        }
+        Ok(Y4mReader {
+            dec,
+            path: path.to_path_buf(),
+            width: w,
+            height: h,
+            vsub,
+            frames: 0,
+        })
     }
-    let mut out = Vec::new();
-    loop {
-        let frame = match dec.read_frame() {
+
+    /// The frame size.
+    pub fn size(&self) -> (u16, u16) {
+        (self.width as u16, self.height as u16)
+    }
+
+    /// Frames read so far.
+    pub fn frames_read(&self) -> usize {
+        self.frames
+    }
+
+    /// The next frame as packed YUYV into `out`; `false` at the end of the file. A frame cut
+    /// short by the end of the file is an error naming the file and the frame.
+    pub fn next_into(&mut self, out: &mut Vec<u8>) -> Result<bool> {
+        let (w, h, vsub) = (self.width, self.height, self.vsub);
+        let frame = match self.dec.read_frame() {
             Ok(f) => f,
-            Err(y4m::Error::EOF) => break,
-            Err(e) => bail!("{}: frame {}: {e}", path.display(), out.len() + 1),
+            Err(y4m::Error::EOF) => return Ok(false),
+            Err(e) => bail!(
+                "{}: frame {} is cut short or damaged: {e}",
+                self.path.display(),
+                self.frames + 1
+            ),
         };
         let (yp, up, vp) = (
             frame.get_y_plane(),
@@ -102,13 +163,18 @@ pub fn load_y4m(path: &Path) -> Result<Vec<YuyvImage>> {
         let cw = w / 2;
         let ch = h.div_ceil(vsub);
         if yp.len() < w * h || up.len() < cw * ch || vp.len() < cw * ch {
-            bail!("{}: frame {} is truncated", path.display(), out.len() + 1);
+            bail!(
+                "{}: frame {} is truncated",
+                self.path.display(),
+                self.frames + 1
+            );
         }
-        let mut data = Vec::with_capacity(2 * w * h);
+        out.clear();
+        out.reserve(2 * w * h);
         for y in 0..h {
             let cy = y / vsub;
             for x in 0..cw {
-                data.extend_from_slice(&[
+                out.extend_from_slice(&[
                     yp[y * w + 2 * x],
                     up[cy * cw + x],
                     yp[y * w + 2 * x + 1],
@@ -116,11 +182,23 @@ pub fn load_y4m(path: &Path) -> Result<Vec<YuyvImage>> {
                 ]);
             }
         }
+        self.frames += 1;
+        Ok(true)
+    }
+}
+
+/// Decodes every frame of a Y4M file (for short files; [`Y4mReader`] streams).
+pub fn load_y4m(path: &Path) -> Result<Vec<YuyvImage>> {
+    let mut r = Y4mReader::open(path)?;
+    let (w, h) = r.size();
+    let mut out = Vec::new();
+    let mut data = Vec::new();
+    while r.next_into(&mut data)? {
         out.push(YuyvImage {
             name: format!("frame{:06}", out.len() + 1),
-            width: w as u16,
-            height: h as u16,
-            data,
+            width: w,
+            height: h,
+            data: std::mem::take(&mut data),
         });
     }
     if out.is_empty() {

@@ -18,9 +18,29 @@ pub struct Sample {
     pub skin: bool,
 }
 
+/// One row of a UCI "Skin Segmentation" table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TableRow {
+    /// The colour, `[R, G, B]`.
+    pub rgb: [u8; 3],
+    /// Skin or not.
+    pub skin: bool,
+}
+
+/// Reads a UCI "Skin Segmentation" table as chroma samples (see [`load_table_rows`]).
+pub fn load_table(path: &Path) -> Result<Vec<Sample>> {
+    Ok(load_table_rows(path)?
+        .into_iter()
+        .map(|r| {
+            let (_, u, v) = rgb_to_yuv(r.rgb[0], r.rgb[1], r.rgb[2]);
+            Sample { u, v, skin: r.skin }
+        })
+        .collect())
+}
+
 /// Reads a UCI "Skin Segmentation" table: `B<TAB>G<TAB>R<TAB>label` per line (1 = skin,
 /// 2 = non-skin), LF or CRLF. Rows keep file order.
-pub fn load_table(path: &Path) -> Result<Vec<Sample>> {
+pub fn load_table_rows(path: &Path) -> Result<Vec<TableRow>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut out = Vec::new();
@@ -53,8 +73,10 @@ pub fn load_table(path: &Path) -> Result<Vec<Sample>> {
                 i + 1
             ),
         };
-        let (_, u, v) = rgb_to_yuv(r, g, b);
-        out.push(Sample { u, v, skin });
+        out.push(TableRow {
+            rgb: [r, g, b],
+            skin,
+        });
     }
     if out.is_empty() {
         bail!("{}: no rows", path.display());

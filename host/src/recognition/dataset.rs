@@ -1,7 +1,7 @@
 //! Folders of labelled sequences: MSRC-12 skeletons (`.csv[.gz]` with `.tagstream`) or
 //! gesticam recordings (`.gcrec`), chosen by subject.
 
-use crate::recognition::features::{PositionUnit, skeleton_features};
+use crate::recognition::features::{GESTURES, PositionUnit, gesture_name, skeleton_features};
 use crate::recognition::msrc12;
 use crate::recognition::sequence::{Sequence, TagFrame};
 use anyhow::{Context, Result, bail};
@@ -93,13 +93,27 @@ pub fn load_msrc12(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
 }
 
 /// Loads sequences from a folder: MSRC-12 skeletons if it holds `.csv`/`.csv.gz` files, else
-/// gesticam recordings (`.gcrec`, see [`crate::recognition::recording`]).
+/// gesticam recordings (`.gcrec`, see [`crate::recognition::recording`]). Every tag must be
+/// one of the recogniser's gestures (`G1`…`G12`): a recording that tags another gesture of the
+/// vocabulary (`pointing`, …) is refused by name, since no model here has a network for it.
 pub fn load_dir(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
-    if msrc12::list_sequences(dir).is_ok() {
-        load_msrc12(dir, subjects)
+    let seqs = if msrc12::list_sequences(dir).is_ok() {
+        load_msrc12(dir, subjects)?
     } else {
-        crate::recognition::recording::load_dir(dir, subjects)
+        crate::recognition::recording::load_dir(dir, subjects)?
+    };
+    for s in &seqs {
+        if let Some(t) = s.tags.iter().find(|t| usize::from(t.gesture) >= GESTURES) {
+            bail!(
+                "{}: {} tags {} at frame {}, which is not one of the recogniser's gestures G1..G{GESTURES}",
+                dir.display(),
+                s.name,
+                gesture_name(t.gesture),
+                t.frame
+            );
+        }
     }
+    Ok(seqs)
 }
 
 /// [`load_dir`] with a one-line summary on standard error (sequences, frames, tags, seconds):

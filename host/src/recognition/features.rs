@@ -101,6 +101,40 @@ pub const GESTURE_NAMES: [&str; GESTURES] = [
     "G11 beat both",
     "G12 kick",
 ];
+/// Gestures a recording or a rendered scene may tag: MSRC-12's `G1`…`G12` (the recogniser's
+/// [`GESTURES`], 0-based indices 0..12), then the thesis's three (`pointing`, `hello`,
+/// `attention`, indices 12..15), which the scene simulator's generator makes.
+pub const VOCABULARY: [&str; 15] = [
+    "G1",
+    "G2",
+    "G3",
+    "G4",
+    "G5",
+    "G6",
+    "G7",
+    "G8",
+    "G9",
+    "G10",
+    "G11",
+    "G12",
+    "pointing",
+    "hello",
+    "attention",
+];
+
+/// The 0-based index of a gesture name of [`VOCABULARY`].
+pub fn gesture_index(name: &str) -> Option<u8> {
+    VOCABULARY.iter().position(|v| *v == name).map(|i| i as u8)
+}
+
+/// The name of a 0-based gesture index (`G13`… past the vocabulary, which no loader makes).
+pub fn gesture_name(index: u8) -> String {
+    VOCABULARY.get(usize::from(index)).map_or_else(
+        || format!("G{}", u32::from(index) + 1),
+        |s| (*s).to_string(),
+    )
+}
+
 /// The nine arm gestures (0-based): G1, G3, G4, G5, G6, G8, G9, G10, G11.
 pub const ARM_GESTURES: [usize; 9] = [0, 2, 3, 4, 5, 7, 8, 9, 10];
 

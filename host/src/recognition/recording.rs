@@ -10,7 +10,8 @@
 //!                         # body-lengths (see features::PositionUnit)
 //! f 0.12 -0.3 ... 0.0     # one frame: exactly `features` numbers
 //! f -                     # a frame without a pose (a gap)
-//! tag 57 G3               # action point of gesture G3 at frame 57 (0-based)
+//! tag 57 G3               # action point of gesture G3 at frame 57 (0-based); the gestures
+//!                         # are features::VOCABULARY: G1..G12, pointing, hello, attention
 //! ```
 //!
 //! Blank lines and `#` comments are ignored; tags may come anywhere. Guarantees: every error
@@ -18,7 +19,9 @@
 //! recogniser treats a NaN pose as a gap, so only a thesis-feature model can use it); a tag
 //! outside the recorded frames is an error.
 
-use crate::recognition::features::{FULL, GESTURES, PositionUnit, THESIS};
+use crate::recognition::features::{
+    FULL, PositionUnit, THESIS, VOCABULARY, gesture_index, gesture_name,
+};
 use crate::recognition::sequence::{Sequence, TagFrame};
 use anyhow::{Context, Result, anyhow, bail};
 use std::fmt::Write as _;
@@ -106,18 +109,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Sequence> {
                 let frame: usize = fr
                     .parse()
                     .map_err(|_| err(i, format!("tag frame {fr:?}")))?;
-                let gesture = g
-                    .strip_prefix('G')
-                    .and_then(|n| n.parse::<usize>().ok())
-                    .filter(|n| (1..=GESTURES).contains(n))
-                    .ok_or_else(|| err(i, format!("gesture {g:?} is not G1..G{GESTURES}")))?;
-                tags.push((
-                    i,
-                    TagFrame {
-                        frame,
-                        gesture: (gesture - 1) as u8,
-                    },
-                ));
+                let gesture = gesture_index(g).ok_or_else(|| {
+                    err(
+                        i,
+                        format!("gesture {g:?} is not one of {}", VOCABULARY.join(", ")),
+                    )
+                })?;
+                tags.push((i, TagFrame { frame, gesture }));
             }
             other => return Err(err(i, format!("unknown line kind {other:?}"))),
         }
@@ -163,7 +161,7 @@ pub fn to_text(seq: &Sequence, features: usize) -> String {
         }
     }
     for t in &seq.tags {
-        let _ = writeln!(s, "tag {} G{}", t.frame, t.gesture + 1);
+        let _ = writeln!(s, "tag {} {}", t.frame, gesture_name(t.gesture));
     }
     s
 }

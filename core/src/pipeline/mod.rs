@@ -1,0 +1,6 @@
+//! The pipeline: the one place that wires the stages together (STYLE.md: data flows one way,
+//! no stage reaches back into an earlier one).
+//!
+//! - [`frontend`]: one camera's background → skin → blobs → hypotheses.
+
+pub mod frontend;

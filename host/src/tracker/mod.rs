@@ -1,0 +1,5 @@
+//! 3D tracking on the host: rendered scenes read frame by frame ([`scenes`]), the front end
+//! scored on them ([`frontend_eval`]).
+
+pub mod frontend_eval;
+pub mod scenes;
