@@ -236,6 +236,14 @@ impl<'a, T: Copy> Plane<'a, T> {
         }
         self.row(y)?.get(x as usize).copied()
     }
+    /// The samples viewed, rows `stride` apart.
+    pub fn data(&self) -> &'a [T] {
+        self.data
+    }
+    /// Elements from one row's start to the next's.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
 }
 
 impl<'a, T: Copy> PlaneMut<'a, T> {

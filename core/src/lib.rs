@@ -11,7 +11,9 @@
 //! | frames | [`image`] | a view that passed `new` never indexes out of bounds |
 //! | cameras | [`camera`] | projection and back-projection of a validated rig never divide by zero |
 //! | body model | [`body`] | limb lengths from the head's height; body frames of a yaw; arm frames |
+//! | head and hands in space | [`locate`] | a target that cannot be located is `None`, never NaN |
 //! | arm model | [`kinematics`] | FK is total; IK returns a typed error for unreachable targets |
+//! | arm tracker | [`arm_tracker`] | coupled yaw/arm filters; angles stay within the joint limits |
 //! | particles | [`particles`] | weights are finite, non-negative and sum to one after `normalize` |
 //! | output gate | [`gate`] | O(F) per pose, NaN poses are gaps, first pose always emitted |
 //! | networks | [`mlp`] | fixed-size inference, bit-identical host/board, int16 path within its bound |
@@ -47,6 +49,7 @@
 #[cfg(test)]
 extern crate std;
 
+pub mod arm_tracker;
 pub mod background;
 pub mod blobs;
 pub mod body;
@@ -57,6 +60,7 @@ pub mod gestures;
 pub mod hypotheses;
 pub mod image;
 pub mod kinematics;
+pub mod locate;
 pub mod math;
 pub mod mlp;
 pub mod particles;

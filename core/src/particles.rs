@@ -146,6 +146,14 @@ impl<const N: usize, const D: usize> ParticleSet<N, D> {
     pub fn weights(&self) -> &[f32] {
         self.weights.get(..self.len).unwrap_or(&[])
     }
+    /// Sets each weight to `weight(state)` (replacing the old weights); call
+    /// [`ParticleSet::normalize`] after.
+    pub fn assign_weights(&mut self, mut weight: impl FnMut(&[f32; D]) -> f32) {
+        let n = self.len;
+        for (s, w) in self.states.iter().zip(self.weights.iter_mut()).take(n) {
+            *w = weight(s);
+        }
+    }
     /// Multiplies each weight by `likelihood(state)`; call [`ParticleSet::normalize`] after.
     pub fn reweight(&mut self, mut likelihood: impl FnMut(&[f32; D]) -> f32) {
         let n = self.len;
@@ -222,13 +230,25 @@ impl<const N: usize, const D: usize> ParticleSet<N, D> {
         &mut self,
         rng: &mut R,
     ) -> Result<(), ParticleError> {
+        let n = self.len;
+        self.resample_to(rng, n)
+    }
+
+    /// Systematic resampling to `m` particles (at most the capacity `N`; fewer or more than
+    /// now): particle `i` gets `m·wᵢ` copies, rounded by one uniform offset. Normalises first.
+    pub fn resample_to<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        m: usize,
+    ) -> Result<(), ParticleError> {
         self.normalize()?;
         let n = self.len;
-        let step = 1.0 / n as f32;
+        let m = m.clamp(1, N);
+        let step = 1.0 / m as f32;
         let mut pointer = uniform01(rng) * step;
         let mut cdf = self.weights.first().copied().unwrap_or(0.0);
         let mut j = 0usize;
-        for i in 0..n {
+        for i in 0..m {
             while pointer > cdf && j + 1 < n {
                 j += 1;
                 cdf += self.weights.get(j).copied().unwrap_or(0.0);
@@ -238,6 +258,7 @@ impl<const N: usize, const D: usize> ParticleSet<N, D> {
             }
             pointer += step;
         }
+        self.len = m;
         self.commit_scratch();
         Ok(())
     }

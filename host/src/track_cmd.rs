@@ -7,6 +7,7 @@ use crate::tracker::scenes::Scene;
 use anyhow::Result;
 use clap::Subcommand;
 use gesticam_core::pipeline::frontend::FrontEndParams;
+use gesticam_core::pipeline::tracker::TrackerParams;
 use std::path::PathBuf;
 
 /// `gesticam track`.
@@ -18,6 +19,52 @@ pub struct Args {
 
 #[derive(Subcommand, Debug)]
 enum Action {
+    /// Tracks a person in a stereo pair of Y4M streams: poses as JSON lines, pictures.
+    Run {
+        /// The left camera's stream.
+        #[arg(long)]
+        left: PathBuf,
+        /// The right camera's stream.
+        #[arg(long)]
+        right: PathBuf,
+        /// The rig (TOML from `gesticam calibrate`, or `bundled`), for the streams' size.
+        #[arg(long)]
+        rig: PathBuf,
+        /// Write one pose per frame as JSON lines here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write every 5th frame with the front end, the located targets and the projected
+        /// arms drawn on it into this folder.
+        #[arg(long)]
+        draw: Option<PathBuf>,
+        /// The background model configuration.
+        #[arg(long, value_enum, default_value = "board")]
+        model: ModelKind,
+        /// The skin table the skin model is trained on (default: the shared data's).
+        #[arg(long)]
+        skin_table: Option<PathBuf>,
+        /// A TOML of tracker parameters (`[frontend]`, `[locate]`, `[arms]`, …).
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+    /// Scores the tracker on rendered scenes against their truth.
+    Eval {
+        /// A folder `gesticam synth` wrote.
+        #[arg(long)]
+        scenes: PathBuf,
+        /// The background model configuration.
+        #[arg(long, value_enum, default_value = "board")]
+        model: ModelKind,
+        /// The skin table the skin model is trained on (default: the shared data's).
+        #[arg(long)]
+        skin_table: Option<PathBuf>,
+        /// A TOML of tracker parameters (`[frontend]`, `[locate]`, `[arms]`, …).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Scores the front end on rendered scenes: head and both hands found as separate skin
     /// hypotheses in the frames where they show and are apart.
     Frontend {
@@ -57,9 +104,90 @@ pub fn load_frontend_params(path: Option<&std::path::Path>) -> Result<FrontEndPa
     toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
 }
 
+/// Reads tracker parameters (any subset; the rest default).
+pub fn load_tracker_params(path: Option<&std::path::Path>) -> Result<TrackerParams> {
+    let Some(p) = path else {
+        return Ok(TrackerParams::default());
+    };
+    let text = std::fs::read_to_string(p)
+        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?;
+    let t: TrackerParams =
+        toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+    t.arms
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{}: [arms]: {e}", p.display()))?;
+    Ok(t)
+}
+
+fn skin_model(table: &Option<PathBuf>) -> Result<gesticam_core::skin::SkinModel> {
+    let table = table.clone().unwrap_or_else(default_skin_table);
+    Ok(skin::train(&skin::load_table(&table)?))
+}
+
 /// Runs `gesticam track`.
 pub fn handle(a: &Args) -> Result<()> {
     match &a.action {
+        Action::Run {
+            left,
+            right,
+            rig,
+            out,
+            draw,
+            model,
+            skin_table,
+            config,
+        } => {
+            let rig = crate::synth::load_rig(rig)?;
+            let (mut l, mut r) = crate::tracker::scenes::open_pair(left, right, &rig)?;
+            let params = load_tracker_params(config.as_deref())?;
+            let sm = skin_model(skin_table)?;
+            crate::tracker::eval::run_to_files(
+                &rig,
+                &mut l,
+                &mut r,
+                &sm,
+                &params,
+                *model,
+                out.as_deref(),
+                draw.as_deref(),
+            )
+        }
+        Action::Eval {
+            scenes,
+            model,
+            skin_table,
+            config,
+            json,
+        } => {
+            let scene = Scene::open(scenes)?;
+            let params = load_tracker_params(config.as_deref())?;
+            let sm = skin_model(skin_table)?;
+            let r = crate::tracker::eval::eval(&scene, *model, &sm, &params, !json)?;
+            if *json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!(
+                    "{} stereo frames of {} sequences, {} scored after convergence ({} never converged)",
+                    r.frames,
+                    scene.names.len(),
+                    r.scored,
+                    r.never_converged
+                );
+                println!(
+                    "median error: wrist {:.0} mm (90 % under {:.0}), elbow {:.0} mm, head {:.0} mm, yaw {:.1}°",
+                    r.wrist_median_mm,
+                    r.wrist_p90_mm,
+                    r.elbow_median_mm,
+                    r.head_median_mm,
+                    r.yaw_median_deg
+                );
+                println!(
+                    "first convergence {:.0} frames after the person appears (median); reacquired {:.0} frames after dropped frames; {:.2} ms per stereo frame (one thread)",
+                    r.converge_frames, r.reacquire_frames, r.ms_per_stereo_frame
+                );
+            }
+            Ok(())
+        }
         Action::Frontend {
             scenes,
             model,
@@ -93,6 +221,15 @@ pub fn handle(a: &Args) -> Result<()> {
                     "front ends ({model:?} background): {:.2} ms per stereo frame (one thread)",
                     r.ms_per_stereo_frame
                 );
+                for ((name, a), (_, b)) in r
+                    .centroid_triangulation_mm
+                    .iter()
+                    .zip(&r.hypothesis_triangulation_mm)
+                {
+                    println!(
+                        "  {name:<11} triangulated from the true skin centroids {a:.0} mm from its joint (median), from the hypotheses {b:.0} mm"
+                    );
+                }
             }
             Ok(())
         }

@@ -2,5 +2,7 @@
 //! no stage reaches back into an earlier one).
 //!
 //! - [`frontend`]: one camera's background → skin → blobs → hypotheses.
+//! - [`tracker`]: both front ends → head and hands in space → body → arm filters → pose.
 
 pub mod frontend;
+pub mod tracker;

@@ -67,6 +67,11 @@ pub struct FrontEndReport {
     pub per_region: Vec<(String, u64, u64)>,
     /// Milliseconds per stereo frame of the two front ends (one thread).
     pub ms_per_stereo_frame: f64,
+    /// Per region: the median distance (mm) from its joint (head, hand) of the point its two
+    /// skin centroids triangulate to — what locating by blob centroids can reach at best.
+    pub centroid_triangulation_mm: Vec<(String, f64)>,
+    /// The same with the hypotheses matched to the regions in both cameras.
+    pub hypothesis_triangulation_mm: Vec<(String, f64)>,
 }
 
 /// Greedy one-to-one matching of targets to hypothesis centres within `radius`: which targets
@@ -148,7 +153,11 @@ fn draw_frontend<const K: usize, const C: usize, const L: usize>(
     Ok(img)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_sequence<const K: usize, const C: usize, const L: usize>(
+    rig: &gesticam_core::camera::StereoRig,
+    tri_truth: &mut [Vec<f64>; 3],
+    tri_hyp: &mut [Vec<f64>; 3],
     seq: &mut StereoSequence,
     skin: &SkinModel,
     params: &FrontEndParams,
@@ -193,6 +202,46 @@ fn run_sequence<const K: usize, const C: usize, const L: usize>(
         if let (false, Some(_), Some(regions)) =
             (truth.dropped, &truth.joints_mm, &truth.skin_regions)
         {
+            let joints = truth.joints_mm.as_ref();
+            for (k, r) in SKIN_REGIONS.iter().enumerate() {
+                let (Some(a), Some(b), Some(j)) = (
+                    regions
+                        .left
+                        .get(*r)
+                        .filter(|g| g.pixels >= min_pixels)
+                        .and_then(|g| g.centroid),
+                    regions
+                        .right
+                        .get(*r)
+                        .filter(|g| g.pixels >= min_pixels)
+                        .and_then(|g| g.centroid),
+                    joints.and_then(|j| j.get(*r)),
+                ) else {
+                    continue;
+                };
+                let jv = gesticam_core::math::Vec3::from_array(*j);
+                if let Ok((p, _)) = rig.triangulate(a, b) {
+                    tri_truth[k].push(f64::from(p.sub(jv).norm()));
+                }
+                let near = |hs: &[Hypothesis], c: [f32; 2]| {
+                    hs.iter()
+                        .map(|h| {
+                            (
+                                ((h.ellipse.cx - c[0]).powi(2) + (h.ellipse.cy - c[1]).powi(2))
+                                    .sqrt(),
+                                h,
+                            )
+                        })
+                        .filter(|(d, _)| *d <= apart)
+                        .min_by(|x, y| x.0.total_cmp(&y.0))
+                        .map(|(_, h)| [h.ellipse.cx, h.ellipse.cy])
+                };
+                if let (Some(ha), Some(hb)) = (near(fl.hypotheses(), a), near(fr.hypotheses(), b))
+                    && let Ok((p, _)) = rig.triangulate(ha, hb)
+                {
+                    tri_hyp[k].push(f64::from(p.sub(jv).norm()));
+                }
+            }
             for (cam, fe) in [(&regions.left, &fl), (&regions.right, &fr)] {
                 rep.frames += 1;
                 let shown: Vec<(usize, [f32; 2])> = SKIN_REGIONS
@@ -250,23 +299,58 @@ pub fn eval(
         indicatif::ProgressBar::hidden()
     };
     let (mut seconds, mut frames) = (0.0, 0usize);
+    let (mut tt, mut th): ([Vec<f64>; 3], [Vec<f64>; 3]) = Default::default();
     for name in &scene.names {
         let mut seq = scene.sequence(name)?;
         frames += match kind {
-            ModelKind::Host => {
-                run_sequence::<3, 3, 8>(&mut seq, skin, params, &mut rep, &mut seconds, draw)?
-            }
-            ModelKind::Host5 => {
-                run_sequence::<5, 3, 8>(&mut seq, skin, params, &mut rep, &mut seconds, draw)?
-            }
-            ModelKind::Board => {
-                run_sequence::<2, 1, 1>(&mut seq, skin, params, &mut rep, &mut seconds, draw)?
-            }
+            ModelKind::Host => run_sequence::<3, 3, 8>(
+                &scene.rig,
+                &mut tt,
+                &mut th,
+                &mut seq,
+                skin,
+                params,
+                &mut rep,
+                &mut seconds,
+                draw,
+            )?,
+            ModelKind::Host5 => run_sequence::<5, 3, 8>(
+                &scene.rig,
+                &mut tt,
+                &mut th,
+                &mut seq,
+                skin,
+                params,
+                &mut rep,
+                &mut seconds,
+                draw,
+            )?,
+            ModelKind::Board => run_sequence::<2, 1, 1>(
+                &scene.rig,
+                &mut tt,
+                &mut th,
+                &mut seq,
+                skin,
+                params,
+                &mut rep,
+                &mut seconds,
+                draw,
+            )?,
         };
         bar.inc(1);
     }
     bar.finish_and_clear();
     rep.found_share = rep.found as f64 / rep.counted.max(1) as f64;
     rep.ms_per_stereo_frame = 1e3 * seconds / frames.max(1) as f64;
+    let med = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    for (k, r) in SKIN_REGIONS.iter().enumerate() {
+        rep.centroid_triangulation_mm
+            .push((r.to_string(), med(&mut tt[k])));
+        rep.hypothesis_triangulation_mm
+            .push((r.to_string(), med(&mut th[k])));
+    }
     Ok(rep)
 }

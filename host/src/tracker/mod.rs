@@ -1,5 +1,6 @@
 //! 3D tracking on the host: rendered scenes read frame by frame ([`scenes`]), the front end
-//! scored on them ([`frontend_eval`]).
+//! scored on them ([`frontend_eval`]), the stereo tracker run and scored ([`eval`]).
 
+pub mod eval;
 pub mod frontend_eval;
 pub mod scenes;

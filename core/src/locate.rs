@@ -1,0 +1,688 @@
+//! Locating the head and the hands in space (thesis §4.1) from the two cameras' skin-object
+//! hypotheses.
+//!
+//! **Assignment in the images.** Once at least [`LocateParams::min_hypotheses`] hypotheses in
+//! a camera have lived [`LocateParams::min_age`] frames (t_h), the highest of them (smallest
+//! `v`: the user enters standing) is the head; of the others, the two largest are the hands,
+//! the one on the image's right the person's left (they face the cameras) — until they are
+//! found again by their hypotheses' ids, which follow them while they cross. The same in both
+//! cameras.
+//!
+//! **In space**, two ways ([`Method`]):
+//! - [`Method::Stereo`] (the default): the two cameras' hypotheses of one target are
+//!   triangulated ([`crate::camera::StereoRig::triangulate`]); the pair is refused when the rays
+//!   miss each other by more than [`LocateParams::max_ray_gap_mm`] or the point lies outside the
+//!   room volume.
+//! - [`Method::Particles`] (the thesis's eq. 47): particles spread uniformly through the room
+//!   volume, each projected into both cameras and weighted `w = Π_cam max((T_W − d)/T_W, 0)`
+//!   against the target's centroid there (`d` its distance in pixels); particles below `W_min`
+//!   are drawn again uniformly, the rest resampled and jittered; the target is located (the
+//!   weighted mean) once the best weight reaches `W_max`, and then the set shrinks to
+//!   [`LocateParams::particles_converged`].
+//!
+//! The room volume: depth [`LocateParams::min_depth_mm`]..[`LocateParams::max_depth_mm`] ahead
+//! of the left camera, from the floor up to [`LocateParams::ceiling_mm`] above it, within the
+//! left camera's view.
+//!
+//! Guarantees: fixed capacity ([`MAX_LOCATE_PARTICLES`] per target); every random choice from
+//! the caller's generator; a target that cannot be located is `None`, never a NaN position.
+
+use crate::camera::StereoRig;
+use crate::hypotheses::Hypothesis;
+use crate::math::Vec3;
+use crate::particles::{ParticleSet, uniform01};
+use rand_core::Rng;
+use serde::{Deserialize, Serialize};
+
+/// Most particles per located target.
+pub const MAX_LOCATE_PARTICLES: usize = 512;
+
+/// How targets are put in space.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Method {
+    /// Triangulate the two cameras' hypotheses of each target.
+    Stereo,
+    /// The thesis's particles in space (eq. 47).
+    Particles,
+}
+
+/// Locator parameters, with documented defaults.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LocateParams {
+    /// How targets are put in space (stereo).
+    pub method: Method,
+    /// t_h: frames a hypothesis must have lived to count (3).
+    pub min_age: u32,
+    /// Hypotheses (of age t_h) each camera needs before the head is assigned (2).
+    pub min_hypotheses: u32,
+    /// Largest miss of a target's two rays, mm (60).
+    pub max_ray_gap_mm: f32,
+    /// Nearest depth of the room volume, mm (600).
+    pub min_depth_mm: f32,
+    /// Farthest depth of the room volume, mm (6000).
+    pub max_depth_mm: f32,
+    /// Height of the room volume above the floor, mm (2600).
+    pub ceiling_mm: f32,
+    /// Particles per target while searching (400).
+    pub particles: u32,
+    /// Particles per target once located (100).
+    pub particles_converged: u32,
+    /// T_W: the distance from a centroid at which a particle's weight reaches 0, pixels (20).
+    pub t_w_px: f32,
+    /// W_min: particles below are drawn again (0.05).
+    pub w_min: f32,
+    /// W_max: the best weight at which a target counts as located (0.6).
+    pub w_max: f32,
+    /// Standard deviation of the particles' jitter, mm (25).
+    pub jitter_mm: f32,
+    /// Smoothing of a target's depth along the left camera's ray, `d ← a·d + (1 − a)·d_new`
+    /// (0.7; 0 = off): a pixel of disparity is 10 % of the depth at 3 m with a 10 cm baseline
+    /// at 320 px, so a target's depth is far noisier than its direction.
+    pub depth_smoothing: f32,
+    /// The same for the head, which moves slower than the hands (0.9).
+    pub head_depth_smoothing: f32,
+    /// A measured depth this far from the smoothed one is ignored for up to 5 frames, mm (250).
+    pub depth_jump_mm: f32,
+    /// How far behind its skin's centroid (the face) the head's centre lies, along the ray, mm
+    /// (70).
+    pub head_offset_mm: f32,
+    /// How far behind its skin's centroid a hand's centre lies, mm (20).
+    pub hand_offset_mm: f32,
+    /// A skin object nearer the head than this is taken for part of the head (hair splits a
+    /// face's skin), not for a hand, mm (200).
+    pub min_hand_head_mm: f32,
+    /// The right hand this far to the left of the left hand (along the body's left) swaps the
+    /// two, mm (150).
+    pub swap_margin_mm: f32,
+}
+
+impl Default for LocateParams {
+    fn default() -> Self {
+        LocateParams {
+            method: Method::Stereo,
+            min_age: 3,
+            min_hypotheses: 2,
+            max_ray_gap_mm: 60.0,
+            min_depth_mm: 600.0,
+            max_depth_mm: 6000.0,
+            ceiling_mm: 2600.0,
+            particles: 400,
+            particles_converged: 100,
+            t_w_px: 20.0,
+            w_min: 0.05,
+            w_max: 0.6,
+            jitter_mm: 25.0,
+            depth_smoothing: 0.7,
+            head_depth_smoothing: 0.9,
+            depth_jump_mm: 250.0,
+            head_offset_mm: 70.0,
+            hand_offset_mm: 20.0,
+            min_hand_head_mm: 200.0,
+            swap_margin_mm: 150.0,
+        }
+    }
+}
+
+/// Which target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Target {
+    /// The head.
+    Head = 0,
+    /// The person's left hand.
+    LeftHand = 1,
+    /// The person's right hand.
+    RightHand = 2,
+}
+
+impl Target {
+    /// Head, left hand, right hand.
+    pub const ALL: [Target; 3] = [Target::Head, Target::LeftHand, Target::RightHand];
+}
+
+/// A target seen by the cameras.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Seen {
+    /// Its hypothesis in each camera (`[left, right]` ids; 0 = not seen there).
+    pub ids: [u32; 2],
+    /// Its centroid in each camera (`None`: not seen there).
+    pub pixels: [Option<[f32; 2]>; 2],
+    /// Where it is, mm (`None`: not located).
+    pub position_mm: Option<Vec3>,
+    /// The rays' miss (stereo) or the best particle weight (particles).
+    pub quality: f32,
+}
+
+/// What the locator found in one frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Located {
+    /// Head, left hand, right hand.
+    pub targets: [Option<Seen>; 3],
+}
+
+impl Located {
+    /// The target's position, if located.
+    pub fn position(&self, t: Target) -> Option<Vec3> {
+        self.targets[t as usize].and_then(|s| s.position_mm)
+    }
+}
+
+/// The locator's state: the targets' hypothesis ids per camera, and the particle sets.
+#[derive(Clone, Debug)]
+pub struct Locator {
+    params: LocateParams,
+    ids: [[u32; 2]; 3],
+    sets: [ParticleSet<MAX_LOCATE_PARTICLES, 3>; 3],
+    converged: [bool; 3],
+    /// Each target's smoothed depth along the left camera's ray, mm.
+    depth: [Option<f32>; 3],
+    /// Frames in a row each target's measured depth jumped away from the smoothed one.
+    jumps: [u32; 3],
+    /// Each target's last position, mm.
+    last: [Option<Vec3>; 3],
+}
+
+/// The hypotheses of one camera assigned to head, left hand, right hand (by id, or freshly).
+fn assign(hyps: &[Hypothesis], prev: [u32; 3], p: &LocateParams) -> [Option<Hypothesis>; 3] {
+    let mut out: [Option<Hypothesis>; 3] = [None; 3];
+    let by_id = |id: u32| {
+        hyps.iter()
+            .find(|h| h.id == id && h.unsupported == 0)
+            .copied()
+    };
+    for (o, &id) in out.iter_mut().zip(&prev) {
+        if id != 0 {
+            *o = by_id(id);
+        }
+    }
+    let ripe = |h: &&Hypothesis| h.age >= p.min_age && h.unsupported == 0;
+    if out[0].is_none() {
+        // a new head: the highest ripe hypothesis, once there are enough of them
+        if hyps.iter().filter(ripe).count() < p.min_hypotheses as usize {
+            return [None; 3];
+        }
+        out[0] = hyps
+            .iter()
+            .filter(ripe)
+            .min_by(|a, b| a.ellipse.cy.total_cmp(&b.ellipse.cy))
+            .copied();
+        out[1] = None;
+        out[2] = None;
+    }
+    let head = out[0].map_or(0, |h| h.id);
+    let taken = |h: &Hypothesis, out: &[Option<Hypothesis>; 3]| {
+        h.id == head || out.iter().flatten().any(|o| o.id == h.id)
+    };
+    // new hands: the largest ripe free hypotheses, the right one in the image the left hand
+    for _ in 0..2 {
+        if out[1].is_some() && out[2].is_some() {
+            break;
+        }
+        let free = hyps
+            .iter()
+            .filter(ripe)
+            .filter(|h| !taken(h, &out))
+            .max_by(|a, b| area(a).total_cmp(&area(b)))
+            .copied();
+        let Some(h) = free else { break };
+        let slot = match (out[1], out[2]) {
+            (None, None) => {
+                // the other free one decides which side this is
+                let other = hyps
+                    .iter()
+                    .filter(ripe)
+                    .filter(|o| !taken(o, &out) && o.id != h.id)
+                    .max_by(|a, b| area(a).total_cmp(&area(b)));
+                match other {
+                    Some(o) if o.ellipse.cx > h.ellipse.cx => 2,
+                    Some(_) => 1,
+                    None => {
+                        let hx = out[0].map_or(h.ellipse.cx, |hd| hd.ellipse.cx);
+                        if h.ellipse.cx >= hx { 1 } else { 2 }
+                    }
+                }
+            }
+            (Some(_), None) => 2,
+            _ => 1,
+        };
+        out[slot] = Some(h);
+    }
+    out
+}
+
+fn area(h: &Hypothesis) -> f32 {
+    h.ellipse.cxx * h.ellipse.cyy - h.ellipse.cxy * h.ellipse.cxy
+}
+
+/// Whether a world point lies in the room volume.
+fn in_room(rig: &StereoRig, p: &LocateParams, x: Vec3) -> bool {
+    let floor = rig.left_height_above_floor_mm;
+    let c = rig.left.to_camera(x);
+    c.z >= p.min_depth_mm && c.z <= p.max_depth_mm && x.y <= floor && x.y >= floor - p.ceiling_mm
+}
+
+impl Locator {
+    /// A locator with nothing assigned.
+    pub fn new(params: LocateParams) -> Locator {
+        Locator {
+            params,
+            ids: [[0; 2]; 3],
+            sets: [ParticleSet::new(), ParticleSet::new(), ParticleSet::new()],
+            converged: [false; 3],
+            depth: [None; 3],
+            jumps: [0; 3],
+            last: [None; 3],
+        }
+    }
+
+    /// Forgets every target (the person left).
+    pub fn reset(&mut self) {
+        self.ids = [[0; 2]; 3];
+        for s in &mut self.sets {
+            s.clear();
+        }
+        self.converged = [false; 3];
+        self.depth = [None; 3];
+        self.last = [None; 3];
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &LocateParams {
+        &self.params
+    }
+
+    /// One frame: the hypotheses of the left and right cameras; `yaw_hint_rad` is the body's
+    /// yaw as last tracked (0 before: the person faces the cameras), which decides which side a
+    /// newly found hand is on.
+    pub fn update<R: Rng + ?Sized>(
+        &mut self,
+        rig: &StereoRig,
+        left: &[Hypothesis],
+        right: &[Hypothesis],
+        yaw_hint_rad: f32,
+        rng: &mut R,
+    ) -> Located {
+        match self.params.method {
+            Method::Stereo => self.update_stereo(rig, left, right, yaw_hint_rad),
+            Method::Particles => self.update_particles(rig, left, right, rng),
+        }
+    }
+
+    /// [`Method::Stereo`]: every ripe left hypothesis paired with the ripe right one whose ray
+    /// it meets best (one to one, nearest first, within the gap and the room), then the head
+    /// and hands chosen among these objects in space: the previous ones by their hypotheses or,
+    /// failing that, nearest to where they were; a new head is the highest object, a new hand
+    /// one of the others, its side by where it is beside the head.
+    #[allow(clippy::needless_range_loop)] // the targets index several parallel arrays
+    fn update_stereo(
+        &mut self,
+        rig: &StereoRig,
+        left: &[Hypothesis],
+        right: &[Hypothesis],
+        yaw_hint_rad: f32,
+    ) -> Located {
+        let p = self.params;
+        let ripe = |h: &&Hypothesis| h.age >= p.min_age && h.unsupported == 0;
+        // candidate pairs, nearest rays first
+        let mut pairs: heapless::Vec<(f32, usize, usize, Vec3), 64> = heapless::Vec::new();
+        for (i, a) in left.iter().enumerate().filter(|(_, h)| ripe(h)) {
+            for (j, b) in right.iter().enumerate().filter(|(_, h)| ripe(h)) {
+                if let Ok((x, gap)) =
+                    rig.triangulate([a.ellipse.cx, a.ellipse.cy], [b.ellipse.cx, b.ellipse.cy])
+                    && gap <= p.max_ray_gap_mm
+                    && in_room(rig, &p, x)
+                {
+                    let _ = pairs.push((gap, i, j, x));
+                }
+            }
+        }
+        pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut objects: heapless::Vec<(usize, usize, Vec3, f32), 8> = heapless::Vec::new();
+        let (mut ul, mut ur) = (0u64, 0u64);
+        for &(gap, i, j, x) in &pairs {
+            if ul & (1 << i) == 0 && ur & (1 << j) == 0 {
+                ul |= 1 << i;
+                ur |= 1 << j;
+                let _ = objects.push((i, j, x, gap));
+            }
+        }
+        let mut used = [false; 8];
+        let mut chosen: [Option<usize>; 3] = [None; 3];
+        // targets kept by their hypotheses, then by nearness to their last place
+        let last: [Option<Vec3>; 3] = core::array::from_fn(|t| self.last[t]);
+        for (c, &[il, ir]) in chosen.iter_mut().zip(&self.ids) {
+            if il == 0 {
+                continue;
+            }
+            if let Some(k) = objects.iter().position(|o| {
+                left.get(o.0).map(|h| h.id) == Some(il) && right.get(o.1).map(|h| h.id) == Some(ir)
+            }) && !used[k]
+            {
+                used[k] = true;
+                *c = Some(k);
+            }
+        }
+        // the head by nearness to its last place
+        if chosen[0].is_none()
+            && let Some(prev) = last[0]
+            && let Some((_, k)) = objects
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| !used[*k])
+                .map(|(k, o)| (o.2.sub(prev).norm(), k))
+                .filter(|(d, _)| *d <= 300.0)
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+        {
+            used[k] = true;
+            chosen[0] = Some(k);
+        }
+        let head_now = chosen[0].and_then(|k| objects.get(k)).map(|o| o.2);
+        // objects this near the head are more of the head (hair, an ear), not a hand
+        let hand_like = |x: Vec3| head_now.is_none_or(|h| x.sub(h).norm() >= p.min_hand_head_mm);
+        // the hands by nearness to their last places, the two together (the pairing with the
+        // smaller total distance, so crossing hands do not swap)
+        let free: heapless::Vec<usize, 8> = (0..objects.len())
+            .filter(|&k| !used[k] && hand_like(objects[k].2))
+            .collect();
+        let cost = |t: usize, k: Option<usize>| -> f32 {
+            match (last[t], k.and_then(|k| objects.get(k))) {
+                (Some(prev), Some(o)) => {
+                    let d = o.2.sub(prev).norm();
+                    if d <= 400.0 { d } else { f32::INFINITY }
+                }
+                (Some(_), None) | (None, Some(_)) => 400.0,
+                (None, None) => 0.0,
+            }
+        };
+        let opened = [
+            false,
+            chosen[1].is_none() && last[1].is_some(),
+            chosen[2].is_none() && last[2].is_some(),
+        ];
+        let open = |t: usize| opened[t];
+        if open(1) || open(2) {
+            let mut best = (f32::INFINITY, None, None);
+            let options = core::iter::once(None).chain(free.iter().map(|&k| Some(k)));
+            for a in options.clone() {
+                for b in options.clone() {
+                    if a.is_some() && a == b {
+                        continue;
+                    }
+                    let (a2, b2) = (
+                        if open(1) { a } else { None },
+                        if open(2) { b } else { None },
+                    );
+                    let c = if open(1) { cost(1, a2) } else { 0.0 }
+                        + if open(2) { cost(2, b2) } else { 0.0 };
+                    if c < best.0 {
+                        best = (c, a2, b2);
+                    }
+                }
+            }
+            for (t, k) in [(1, best.1), (2, best.2)] {
+                if let Some(k) = k.filter(|_| open(t) && best.0.is_finite()) {
+                    used[k] = true;
+                    chosen[t] = Some(k);
+                }
+            }
+        }
+        // a new head: the highest free object, once enough objects are seen
+        if chosen[0].is_none()
+            && objects.len() >= p.min_hypotheses as usize
+            && let Some((k, _)) = objects
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| !used[*k])
+                .min_by(|a, b| a.1.2.y.total_cmp(&b.1.2.y))
+        {
+            used[k] = true;
+            chosen[0] = Some(k);
+        }
+        // new hands: free objects within reach of the head, by their side of it
+        if let Some(h) = chosen[0].and_then(|k| objects.get(k)).map(|o| o.2) {
+            let left_dir = crate::body::BodyFrame::new(yaw_hint_rad).left;
+            for k in 0..objects.len() {
+                if used[k] {
+                    continue;
+                }
+                let x = objects[k].2;
+                let d = x.sub(h).norm();
+                if d > 1500.0 || d < p.min_hand_head_mm {
+                    continue;
+                }
+                let side = if x.sub(h).dot(left_dir) >= 0.0 { 1 } else { 2 };
+                let slot = if chosen[side].is_none() {
+                    side
+                } else if chosen[3 - side].is_none() {
+                    3 - side
+                } else {
+                    continue;
+                };
+                used[k] = true;
+                chosen[slot] = Some(k);
+            }
+        }
+        // hands kept by their hypotheses must not have merged into the head, and the two hands
+        // stay on their sides of the body: labels that contradict their places by more than
+        // `swap_margin_mm` are swapped
+        if let Some(h) = chosen[0].and_then(|k| objects.get(k)).map(|o| o.2) {
+            for c in chosen.iter_mut().skip(1) {
+                if c.is_some_and(|k| objects[k].2.sub(h).norm() < p.min_hand_head_mm) {
+                    *c = None;
+                }
+            }
+            if let (Some(a), Some(b)) = (chosen[1], chosen[2]) {
+                let yaw =
+                    yaw_hint_rad.clamp(-core::f32::consts::FRAC_PI_4, core::f32::consts::FRAC_PI_4);
+                let left_dir = crate::body::BodyFrame::new(yaw).left;
+                if objects[b].2.sub(objects[a].2).dot(left_dir) > p.swap_margin_mm {
+                    chosen.swap(1, 2);
+                }
+            }
+        }
+        let mut out = Located::default();
+        for t in 0..3 {
+            let Some(k) = chosen[t] else {
+                self.ids[t] = [0; 2];
+                self.last[t] = None;
+                self.depth[t] = None;
+                continue;
+            };
+            let (i, j, x, gap) = objects[k];
+            let (a, b) = (left[i], right[j]);
+            let ids = [a.id, b.id];
+            if ids != self.ids[t] {
+                self.depth[t] = None;
+            }
+            self.ids[t] = ids;
+            let x = self.settle(t, rig, x);
+            self.last[t] = Some(x);
+            out.targets[t] = Some(Seen {
+                ids,
+                pixels: [
+                    Some([a.ellipse.cx, a.ellipse.cy]),
+                    Some([b.ellipse.cx, b.ellipse.cy]),
+                ],
+                position_mm: Some(x),
+                quality: gap,
+            });
+        }
+        out
+    }
+
+    /// [`Method::Particles`]: the head and hands assigned in each camera's image, then each
+    /// target searched in space by particles.
+    fn update_particles<R: Rng + ?Sized>(
+        &mut self,
+        rig: &StereoRig,
+        left: &[Hypothesis],
+        right: &[Hypothesis],
+        rng: &mut R,
+    ) -> Located {
+        let p = self.params;
+        let prev = |cam: usize| [self.ids[0][cam], self.ids[1][cam], self.ids[2][cam]];
+        let (al, ar) = (assign(left, prev(0), &p), assign(right, prev(1), &p));
+        let mut out = Located::default();
+        for t in 0..3 {
+            let (l, r) = (al[t], ar[t]);
+            let ids = [l.map_or(0, |h| h.id), r.map_or(0, |h| h.id)];
+            if ids != self.ids[t] {
+                // a new target (or a new hypothesis for it): search afresh
+                self.sets[t].clear();
+                self.converged[t] = false;
+                self.depth[t] = None;
+            }
+            self.ids[t] = ids;
+            if l.is_none() && r.is_none() {
+                continue;
+            }
+            let pixels = [
+                l.map(|h| [h.ellipse.cx, h.ellipse.cy]),
+                r.map(|h| [h.ellipse.cx, h.ellipse.cy]),
+            ];
+            let (position_mm, quality) = match pixels {
+                [Some(a), Some(b)] => self.particles(t, rig, a, b, rng),
+                _ => (None, f32::INFINITY),
+            };
+            let position_mm = position_mm.map(|x| self.settle(t, rig, x));
+            out.targets[t] = Some(Seen {
+                ids,
+                pixels,
+                position_mm,
+                quality,
+            });
+        }
+        out
+    }
+
+    /// A located point moved back along the left camera's ray to the target's centre, its
+    /// depth along the ray smoothed over the frames.
+    fn settle(&mut self, t: usize, rig: &StereoRig, x: Vec3) -> Vec3 {
+        let p = self.params;
+        let o = rig.left.centre_mm();
+        let Some(dir) = x.sub(o).normalized() else {
+            return x;
+        };
+        let offset = if t == Target::Head as usize {
+            p.head_offset_mm
+        } else {
+            p.hand_offset_mm
+        };
+        let d = x.sub(o).norm() + offset;
+        let a = if t == Target::Head as usize {
+            p.head_depth_smoothing
+        } else {
+            p.depth_smoothing
+        }
+        .clamp(0.0, 0.99);
+        let d = match self.depth[t] {
+            // a jump (a hand merging into the face's blob shifts its centroid differently in
+            // the two images) is held off for a few frames before it is believed
+            Some(prev) if libm::fabsf(d - prev) > p.depth_jump_mm && self.jumps[t] < 5 => {
+                self.jumps[t] += 1;
+                prev
+            }
+            Some(prev) => {
+                self.jumps[t] = 0;
+                a * prev + (1.0 - a) * d
+            }
+            None => d,
+        };
+        self.depth[t] = Some(d);
+        o.add(dir.scale(d))
+    }
+
+    /// A point drawn uniformly in the room volume (within the left camera's view).
+    fn draw<R: Rng + ?Sized>(&self, rig: &StereoRig, rng: &mut R) -> [f32; 3] {
+        let p = &self.params;
+        let k = rig.left.intrinsics();
+        let z = p.min_depth_mm + (p.max_depth_mm - p.min_depth_mm) * uniform01(rng);
+        let (u, v) = (
+            uniform01(rng) * f32::from(k.width),
+            uniform01(rng) * f32::from(k.height),
+        );
+        let (x, y) = k.from_pixel(u, v);
+        let c = Vec3::new(x * z, y * z, z);
+        let r = rig.left.extrinsics();
+        let w = r.rotation.transpose_mul_vec(c.sub(r.translation_mm));
+        w.to_array()
+    }
+
+    /// The thesis's particle search for target `t` seen at `a` (left) and `b` (right).
+    fn particles<R: Rng + ?Sized>(
+        &mut self,
+        t: usize,
+        rig: &StereoRig,
+        a: [f32; 2],
+        b: [f32; 2],
+        rng: &mut R,
+    ) -> (Option<Vec3>, f32) {
+        let p = self.params;
+        let n = if self.converged[t] {
+            p.particles_converged
+        } else {
+            p.particles
+        }
+        .clamp(1, MAX_LOCATE_PARTICLES as u32) as usize;
+        // fill up to n with particles drawn uniformly in the room
+        while self.sets[t].len() < n {
+            let s = self.draw(rig, rng);
+            if self.sets[t].push(s).is_err() {
+                break;
+            }
+        }
+        let weight = |s: &[f32; 3]| -> f32 {
+            let x = Vec3::from_array(*s);
+            let mut w = 1.0;
+            for (cam, c) in [(&rig.left, a), (&rig.right, b)] {
+                let d = match cam.project(x) {
+                    Ok(q) => {
+                        libm::sqrtf((q[0] - c[0]) * (q[0] - c[0]) + (q[1] - c[1]) * (q[1] - c[1]))
+                    }
+                    Err(_) => f32::INFINITY,
+                };
+                w *= ((p.t_w_px - d) / p.t_w_px).max(0.0);
+            }
+            w
+        };
+        let set = &mut self.sets[t];
+        let (mut best, mut sum, mut acc, mut alive) = (0.0f32, 0.0f32, Vec3::ZERO, 0usize);
+        set.assign_weights(|s| {
+            let w = weight(s);
+            best = best.max(w);
+            if w >= p.w_min {
+                alive += 1;
+                sum += w;
+                acc = acc.add(Vec3::from_array(*s).scale(w));
+                w
+            } else {
+                0.0
+            }
+        });
+        if best >= p.w_max {
+            self.converged[t] = true;
+        }
+        let n_next = if self.converged[t] {
+            p.particles_converged
+        } else {
+            p.particles
+        }
+        .clamp(1, MAX_LOCATE_PARTICLES as u32) as usize;
+        if sum > 0.0 {
+            // as many particles as reached W_min, resampled by weight and jittered; the culled
+            // ones are drawn again uniformly at the next frame
+            if set.resample_to(rng, alive.min(n_next)).is_ok() {
+                let _ = set.jitter(rng, &[p.jitter_mm; 3]);
+            }
+        } else {
+            set.clear();
+        }
+        let position = (sum > 0.0 && self.converged[t]).then(|| acc.scale(1.0 / sum));
+        (position, best)
+    }
+}

@@ -1,0 +1,415 @@
+//! The stereo tracker on video: run over a pair of streams (poses as JSON lines, pictures of
+//! what it sees), and scored against the truth of rendered scenes.
+//!
+//! Scores ([`TrackReport`]): median 3D errors of the wrists, elbows and head (mm) and of the
+//! body yaw (degrees) over the frames after each sequence's first convergence (frames with a
+//! person, not dropped); `converge_frames`, the median number of frames from the person's entry
+//! (the first frame with a truth skeleton) to the first converged pose; `reacquire_frames`, the
+//! median number of frames from the end of a run of dropped frames until both wrists are again
+//! within [`REACQUIRED_MM`] of the truth.
+
+use super::frontend_eval::OwnedBuffers;
+use super::scenes::{Scene, StereoSequence};
+use crate::frontend::background::ModelKind;
+use crate::synth::output::TruthFrame;
+use anyhow::{Context, Result, anyhow};
+use gesticam_core::arm_tracker::Pose;
+use gesticam_core::camera::StereoRig;
+use gesticam_core::image::YuyvFrame;
+use gesticam_core::math::Vec3;
+use gesticam_core::pipeline::tracker::{
+    StereoTracker, TrackerBuffers, TrackerOutput, TrackerParams,
+};
+use gesticam_core::skin::SkinModel;
+use serde::Serialize;
+
+/// A wrist within this of the truth counts as reacquired, mm.
+pub const REACQUIRED_MM: f32 = 100.0;
+
+/// One frame's pose as `track run` writes it (a JSON line).
+#[derive(Clone, Debug, Serialize)]
+pub struct PoseLine {
+    /// Frame index.
+    pub frame: usize,
+    /// True once the filters converged.
+    pub converged: bool,
+    /// Body yaw, radians.
+    pub yaw_rad: Option<f32>,
+    /// Head, shoulders, elbows, wrists, hands (mm, world), by name as in the truth files.
+    pub joints_mm: Option<std::collections::BTreeMap<String, [f32; 3]>>,
+    /// The arms' angles `[θ1..θ4]`, left then right.
+    pub angles_rad: Option<[[f32; 4]; 2]>,
+    /// The located head and hands (mm), by name, before the arm filters.
+    pub located_mm: std::collections::BTreeMap<String, [f32; 3]>,
+}
+
+/// The joints of a pose by the truth files' names.
+pub fn pose_joints(p: &Pose) -> std::collections::BTreeMap<String, [f32; 3]> {
+    let mut m = std::collections::BTreeMap::new();
+    let mut put = |k: &str, v: Vec3| {
+        m.insert(k.to_string(), v.to_array());
+    };
+    put("head", p.head_mm);
+    put("shoulder_left", p.shoulders_mm[0]);
+    put("shoulder_right", p.shoulders_mm[1]);
+    put("elbow_left", p.elbows_mm[0]);
+    put("elbow_right", p.elbows_mm[1]);
+    put("wrist_left", p.wrists_mm[0]);
+    put("wrist_right", p.wrists_mm[1]);
+    put("hand_left", p.hands_mm[0]);
+    put("hand_right", p.hands_mm[1]);
+    m
+}
+
+/// The tracker's scores on a scene (JSON keys as `track eval --json` prints them).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct TrackReport {
+    /// Median 3D wrist error after first convergence, mm.
+    pub wrist_median_mm: f64,
+    /// Median 3D elbow error, mm.
+    pub elbow_median_mm: f64,
+    /// Median head error, mm.
+    pub head_median_mm: f64,
+    /// Median body-yaw error, degrees.
+    pub yaw_median_deg: f64,
+    /// Median frames from the person's entry to the first convergence.
+    pub converge_frames: f64,
+    /// Median frames to reacquire the wrists after a run of dropped frames (NaN without
+    /// drops).
+    pub reacquire_frames: f64,
+    /// Stereo frames run.
+    pub frames: usize,
+    /// Frames scored (after convergence, person present, not dropped).
+    pub scored: usize,
+    /// Sequences that never converged.
+    pub never_converged: usize,
+    /// Front end and tracker, one thread, ms per stereo frame.
+    pub ms_per_stereo_frame: f64,
+    /// The 90th percentile of the wrist error, mm.
+    pub wrist_p90_mm: f64,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn percentile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q) as usize]
+}
+
+/// Accumulated errors.
+#[derive(Default)]
+struct Errors {
+    wrist: Vec<f64>,
+    elbow: Vec<f64>,
+    head: Vec<f64>,
+    yaw: Vec<f64>,
+    converge: Vec<f64>,
+    reacquire: Vec<f64>,
+    frames: usize,
+    never: usize,
+    seconds: f64,
+}
+
+fn dist(a: Vec3, b: [f32; 3]) -> f64 {
+    f64::from(a.sub(Vec3::from_array(b)).norm())
+}
+
+/// Runs the tracker over one stereo stream, calling `each` with every frame's output.
+pub fn run_stream<const K: usize, const C: usize, const L: usize>(
+    rig: &StereoRig,
+    left: &mut crate::frontend::frames::Y4mReader,
+    right: &mut crate::frontend::frames::Y4mReader,
+    skin: &SkinModel,
+    params: &TrackerParams,
+    mut each: impl FnMut(usize, &[u8], &StereoTracker<'_, K, C, L>, &TrackerOutput) -> Result<()>,
+) -> Result<(usize, f64)> {
+    let (w, h) = left.size();
+    let (mut bl, mut br) = (
+        OwnedBuffers::new::<K, C, L>(w, h),
+        OwnedBuffers::new::<K, C, L>(w, h),
+    );
+    let mut eroded = vec![0u8; StereoTracker::<K, C, L>::eroded_len(w, h)];
+    let buf = TrackerBuffers {
+        left: bl.lend(),
+        right: br.lend(),
+        eroded: &mut eroded,
+    };
+    let mut tr = StereoTracker::<K, C, L>::new(*rig, buf, skin.clone(), params)
+        .map_err(|e| anyhow!("tracker: {e}"))?;
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    let (mut t, mut seconds) = (0usize, 0.0);
+    while left.next_into(&mut a)? {
+        if !right.next_into(&mut b)? {
+            anyhow::bail!(
+                "the right stream ends at frame {t} but the left goes on: the streams must be of one length"
+            );
+        }
+        let t0 = std::time::Instant::now();
+        let out = tr
+            .push(
+                &YuyvFrame::packed(&a, w, h).map_err(|e| anyhow!("frame {t}: {e}"))?,
+                &YuyvFrame::packed(&b, w, h).map_err(|e| anyhow!("frame {t}: {e}"))?,
+            )
+            .map_err(|e| anyhow!("frame {t}: {e}"))?;
+        seconds += t0.elapsed().as_secs_f64();
+        each(t, &a, &tr, &out)?;
+        t += 1;
+    }
+    if right.next_into(&mut b)? {
+        anyhow::bail!(
+            "the left stream ends at frame {t} but the right goes on: the streams must be of one length"
+        );
+    }
+    Ok((t, seconds))
+}
+
+fn score_sequence<const K: usize, const C: usize, const L: usize>(
+    scene: &Scene,
+    seq: &mut StereoSequence,
+    skin: &SkinModel,
+    params: &TrackerParams,
+    e: &mut Errors,
+) -> Result<()> {
+    let truth: &[TruthFrame] = &seq.truth;
+    let entry = truth.iter().position(|t| t.joints_mm.is_some());
+    let mut first: Option<usize> = None;
+    let mut drop_end: Option<usize> = None;
+    let name = seq.name.clone();
+    let (n, secs) = run_stream::<K, C, L>(
+        &scene.rig,
+        &mut seq.left,
+        &mut seq.right,
+        skin,
+        params,
+        |t, _, _, out| {
+            let tr = truth
+                .get(t)
+                .with_context(|| format!("{name}: no truth for frame {t}"))?;
+            if tr.dropped {
+                drop_end = Some(t + 1);
+                return Ok(());
+            }
+            let (Some(pose), Some(j)) = (out.pose, &tr.joints_mm) else {
+                return Ok(());
+            };
+            if pose.converged && first.is_none() {
+                first = Some(t);
+                if let Some(en) = entry {
+                    e.converge.push((t - en.min(t)) as f64);
+                }
+            }
+            if first.is_none() {
+                return Ok(());
+            }
+            let we = [
+                dist(pose.wrists_mm[0], j["wrist_left"]),
+                dist(pose.wrists_mm[1], j["wrist_right"]),
+            ];
+            if let Some(end) = drop_end
+                && we.iter().all(|&x| x <= f64::from(REACQUIRED_MM))
+            {
+                e.reacquire.push((t - end) as f64);
+                drop_end = None;
+            }
+            e.wrist.extend(we);
+            e.elbow.push(dist(pose.elbows_mm[0], j["elbow_left"]));
+            e.elbow.push(dist(pose.elbows_mm[1], j["elbow_right"]));
+            e.head.push(dist(pose.head_mm, j["head"]));
+            if let Some(y) = tr.yaw_rad {
+                let d = (pose.yaw_rad - y + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
+                    - std::f32::consts::PI;
+                e.yaw.push(f64::from(d.abs().to_degrees()));
+            }
+            Ok(())
+        },
+    )?;
+    if first.is_none() {
+        e.never += 1;
+    }
+    e.frames += n;
+    e.seconds += secs;
+    Ok(())
+}
+
+/// Scores the tracker on every sequence of `scene`.
+pub fn eval(
+    scene: &Scene,
+    kind: ModelKind,
+    skin: &SkinModel,
+    params: &TrackerParams,
+    progress: bool,
+) -> Result<TrackReport> {
+    let mut e = Errors::default();
+    let bar = if progress {
+        indicatif::ProgressBar::new(scene.names.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    for name in &scene.names {
+        let mut seq = scene.sequence(name)?;
+        match kind {
+            ModelKind::Host => score_sequence::<3, 3, 8>(scene, &mut seq, skin, params, &mut e)?,
+            ModelKind::Host5 => score_sequence::<5, 3, 8>(scene, &mut seq, skin, params, &mut e)?,
+            ModelKind::Board => score_sequence::<2, 1, 1>(scene, &mut seq, skin, params, &mut e)?,
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(TrackReport {
+        wrist_median_mm: median(&mut e.wrist),
+        wrist_p90_mm: percentile(&mut e.wrist, 0.9),
+        elbow_median_mm: median(&mut e.elbow),
+        head_median_mm: median(&mut e.head),
+        yaw_median_deg: median(&mut e.yaw),
+        converge_frames: median(&mut e.converge),
+        reacquire_frames: median(&mut e.reacquire),
+        frames: e.frames,
+        scored: e.head.len(),
+        never_converged: e.never,
+        ms_per_stereo_frame: 1e3 * e.seconds / e.frames.max(1) as f64,
+    })
+}
+
+/// The left frame with what the tracker sees drawn on it: hypotheses (yellow), located targets
+/// (green), the projected shoulders, elbows, wrists and hands of the pose (red).
+pub fn draw_pose(
+    yuyv: &[u8],
+    size: (usize, usize),
+    rig: &StereoRig,
+    out: &TrackerOutput,
+    hyps: &[gesticam_core::hypotheses::Hypothesis],
+) -> image::RgbImage {
+    use crate::synth::output::line;
+    let mut img = crate::synth::output::yuyv_to_rgb(yuyv, size.0, size.1);
+    let cross = |img: &mut image::RgbImage, c: [f32; 2], r: f32, col: [u8; 3]| {
+        line(img, [c[0] - r, c[1]], [c[0] + r, c[1]], col);
+        line(img, [c[0], c[1] - r], [c[0], c[1] + r], col);
+    };
+    for h in hyps {
+        cross(&mut img, [h.ellipse.cx, h.ellipse.cy], 3.0, [255, 255, 0]);
+    }
+    for t in out.located.targets.iter().flatten() {
+        if let Some(p) = t.position_mm.and_then(|p| rig.left.project(p).ok()) {
+            cross(&mut img, p, 5.0, [0, 255, 0]);
+        }
+    }
+    if let Some(p) = &out.pose {
+        let px = |v: Vec3| rig.left.project(v).ok();
+        for k in 0..2 {
+            let chain = [
+                p.shoulders_mm[k],
+                p.elbows_mm[k],
+                p.wrists_mm[k],
+                p.hands_mm[k],
+            ];
+            for w in chain.windows(2) {
+                if let (Some(a), Some(b)) = (px(w[0]), px(w[1])) {
+                    line(&mut img, a, b, [255, 40, 40]);
+                }
+            }
+        }
+        if let (Some(a), Some(b)) = (px(p.shoulders_mm[0]), px(p.shoulders_mm[1])) {
+            line(&mut img, a, b, [255, 40, 40]);
+        }
+    }
+    img
+}
+
+/// `gesticam track run`: poses as JSON lines into `out`, pictures into `draw`.
+#[allow(clippy::too_many_arguments)]
+pub fn run_to_files(
+    rig: &StereoRig,
+    left: &mut crate::frontend::frames::Y4mReader,
+    right: &mut crate::frontend::frames::Y4mReader,
+    skin: &SkinModel,
+    params: &TrackerParams,
+    kind: ModelKind,
+    out: Option<&std::path::Path>,
+    draw: Option<&std::path::Path>,
+) -> Result<()> {
+    use std::io::Write;
+    let mut file = match out {
+        Some(p) => Some(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("cannot create {}", p.display()))?,
+        )),
+        None => None,
+    };
+    if let Some(d) = draw {
+        std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
+    }
+    let (w, h) = left.size();
+    let mut converged_at = None;
+    let mut each = |t: usize,
+                    frame: &[u8],
+                    hyps: &[gesticam_core::hypotheses::Hypothesis],
+                    o: &TrackerOutput|
+     -> Result<()> {
+        if let Some(f) = file.as_mut() {
+            let line = PoseLine {
+                frame: t,
+                converged: o.pose.is_some_and(|p| p.converged),
+                yaw_rad: o.pose.map(|p| p.yaw_rad),
+                joints_mm: o.pose.as_ref().map(pose_joints),
+                angles_rad: o
+                    .pose
+                    .map(|p| [p.angles[0].theta_rad, p.angles[1].theta_rad]),
+                located_mm: ["head", "hand_left", "hand_right"]
+                    .iter()
+                    .zip(o.located.targets)
+                    .filter_map(|(n, t)| {
+                        t.and_then(|t| t.position_mm)
+                            .map(|p| (n.to_string(), p.to_array()))
+                    })
+                    .collect(),
+            };
+            serde_json::to_writer(&mut *f, &line)?;
+            f.write_all(b"\n")?;
+        }
+        if converged_at.is_none() && o.pose.is_some_and(|p| p.converged) {
+            converged_at = Some(t);
+        }
+        if let Some(d) = draw.filter(|_| t.is_multiple_of(5)) {
+            let p = d.join(format!("frame{t:06}.png"));
+            draw_pose(frame, (w as usize, h as usize), rig, o, hyps)
+                .save(&p)
+                .with_context(|| format!("cannot write {}", p.display()))?;
+        }
+        Ok(())
+    };
+    let (n, secs) = match kind {
+        ModelKind::Host => run_stream::<3, 3, 8>(rig, left, right, skin, params, |t, f, tr, o| {
+            each(t, f, tr.front_ends().0.hypotheses(), o)
+        })?,
+        ModelKind::Host5 => {
+            run_stream::<5, 3, 8>(rig, left, right, skin, params, |t, f, tr, o| {
+                each(t, f, tr.front_ends().0.hypotheses(), o)
+            })?
+        }
+        ModelKind::Board => {
+            run_stream::<2, 1, 1>(rig, left, right, skin, params, |t, f, tr, o| {
+                each(t, f, tr.front_ends().0.hypotheses(), o)
+            })?
+        }
+    };
+    if let Some(f) = file.as_mut() {
+        f.flush()?;
+    }
+    println!(
+        "tracked {n} stereo frames in {secs:.1} s ({:.2} ms per frame, one thread); {}",
+        1e3 * secs / n.max(1) as f64,
+        match converged_at {
+            Some(t) => format!("converged at frame {t}"),
+            None => "never converged".into(),
+        }
+    );
+    Ok(())
+}
