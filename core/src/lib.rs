@@ -15,6 +15,7 @@
 //! | arm model | [`kinematics`] | FK is total; IK returns a typed error for unreachable targets |
 //! | arm tracker | [`arm_tracker`] | coupled yaw/arm filters; angles stay within the joint limits |
 //! | particles | [`particles`] | weights are finite, non-negative and sum to one after `normalize` |
+//! | pose output | [`pose`] | the camera feature set of a tracked pose; causal; never NaN |
 //! | output gate | [`gate`] | O(F) per pose, NaN poses are gaps, first pose always emitted |
 //! | networks | [`mlp`] | fixed-size inference, bit-identical host/board, int16 path within its bound |
 //! | gestures | [`gestures`] | causal; gaps and NaN never fire; re-arming and refractory period |
@@ -65,6 +66,7 @@ pub mod math;
 pub mod mlp;
 pub mod particles;
 pub mod pipeline;
+pub mod pose;
 pub mod skin;
 #[cfg(any(test, feature = "vectors"))]
 pub mod vectors;

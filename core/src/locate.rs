@@ -12,7 +12,10 @@
 //! - [`Method::Stereo`] (the default): the two cameras' hypotheses of one target are
 //!   triangulated ([`crate::camera::StereoRig::triangulate`]); the pair is refused when the rays
 //!   miss each other by more than [`LocateParams::max_ray_gap_mm`] or the point lies outside the
-//!   room volume.
+//!   room volume. A chosen target's match is then refined to a fraction of a pixel by comparing
+//!   its skin-probability patch along the epipolar line ([`LocateParams::refine_px`]): on
+//!   scenes rendered from MSRC-12 p01 this took the located hands' median error from 128 to
+//!   84 mm (BENCHMARKS.md).
 //! - [`Method::Particles`] (the thesis's eq. 47): particles spread uniformly through the room
 //!   volume, each projected into both cameras and weighted `w = Π_cam max((T_W − d)/T_W, 0)`
 //!   against the target's centroid there (`d` its distance in pixels); particles below `W_min`
@@ -29,6 +32,7 @@
 
 use crate::camera::StereoRig;
 use crate::hypotheses::Hypothesis;
+use crate::image::Mask;
 use crate::math::Vec3;
 use crate::particles::{ParticleSet, uniform01};
 use rand_core::Rng;
@@ -97,6 +101,12 @@ pub struct LocateParams {
     /// The right hand this far to the left of the left hand (along the body's left) swaps the
     /// two, mm (150).
     pub swap_margin_mm: f32,
+    /// Sub-pixel stereo matching ([`Method::Stereo`]): how far along the epipolar line the
+    /// target's skin-probability patch of the left image is searched in the right image, on
+    /// either side of the centroids' match, pixels (4; 0 = off, the centroids alone). Two blobs'
+    /// centroids disagree by about a pixel (their outlines are segmented independently), and a
+    /// pixel of disparity is 10 % of the depth at 3 m with a 10 cm baseline at 320 px.
+    pub refine_px: u32,
 }
 
 impl Default for LocateParams {
@@ -122,6 +132,7 @@ impl Default for LocateParams {
             hand_offset_mm: 20.0,
             min_hand_head_mm: 200.0,
             swap_margin_mm: 150.0,
+            refine_px: 4,
         }
     }
 }
@@ -259,6 +270,104 @@ fn area(h: &Hypothesis) -> f32 {
     h.ellipse.cxx * h.ellipse.cyy - h.ellipse.cxy * h.ellipse.cxy
 }
 
+/// A mask's value at a sub-pixel position, bilinearly (`None` outside).
+fn sample(m: &Mask<'_>, x: f32, y: f32) -> Option<f32> {
+    if !(x >= 0.0 && y >= 0.0) {
+        return None;
+    }
+    let (x0, y0) = (x as usize, y as usize);
+    let (w, h) = (m.width() as usize, m.height() as usize);
+    if x0 + 1 >= w || y0 + 1 >= h {
+        return None;
+    }
+    let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+    let d = m.data();
+    let s = m.stride();
+    let at = |xx: usize, yy: usize| f32::from(d[yy * s + xx]);
+    let top = at(x0, y0) + fx * (at(x0 + 1, y0) - at(x0, y0));
+    let bottom = at(x0, y0 + 1) + fx * (at(x0 + 1, y0 + 1) - at(x0, y0 + 1));
+    Some(top + fy * (bottom - top))
+}
+
+/// Sub-pixel stereo match of one target ([`LocateParams::refine_px`]): the left hypothesis's
+/// skin-probability patch (its half size twice the blob's larger standard deviation, 3–12 px)
+/// compared by the sum of absolute differences with the right image's along the epipolar line
+/// of the left centroid, at whole-pixel shifts of up to `radius` either side of the point `x`
+/// the centroids triangulated to; the best shift refined by a parabola through its neighbours,
+/// the left centroid triangulated again with the matched point. `None` (keep `x`): the patch
+/// or the search leaves an image, the patch is empty, or the best shift is at the search's
+/// edge.
+fn refine_match(
+    rig: &StereoRig,
+    skin: &[Mask<'_>; 2],
+    a: &Hypothesis,
+    x: Vec3,
+    radius: u32,
+) -> Option<Vec3> {
+    const MAX_RADIUS: usize = 16;
+    let radius = (radius as usize).min(MAX_RADIUS);
+    let [ml, mr] = skin;
+    let pl = [a.ellipse.cx, a.ellipse.cy];
+    // the epipolar line of the left centroid, through the projection of `x` on its ray
+    let o = rig.left.centre_mm();
+    let ray = x.sub(o);
+    let q0 = rig.right.project(x).ok()?;
+    let q1 = rig.right.project(o.add(ray.scale(1.02))).ok()?;
+    let e = [q1[0] - q0[0], q1[1] - q0[1]];
+    let len = libm::sqrtf(e[0] * e[0] + e[1] * e[1]);
+    if !(len > 1e-3) {
+        return None;
+    }
+    let e = [e[0] / len, e[1] / len];
+    let sd = libm::sqrtf(a.ellipse.cxx.max(a.ellipse.cyy));
+    let half = ((2.0 * sd) as i32).clamp(3, 12);
+    let (cx, cy) = (libm::roundf(pl[0]) as i32, libm::roundf(pl[1]) as i32);
+    if cx - half < 0
+        || cy - half < 0
+        || cx + half >= i32::from(ml.width())
+        || cy + half >= i32::from(ml.height())
+    {
+        return None;
+    }
+    let mut cost = [0.0f32; 2 * MAX_RADIUS + 1];
+    let mut mass = 0u32;
+    for (k, c) in cost.iter_mut().enumerate().take(2 * radius + 1) {
+        let s = k as f32 - radius as f32;
+        let (ox, oy) = (q0[0] - pl[0] + s * e[0], q0[1] - pl[1] + s * e[1]);
+        let mut sum = 0.0;
+        for y in cy - half..=cy + half {
+            let row = ml.row(y as u16)?;
+            for xx in cx - half..=cx + half {
+                let l = row[xx as usize];
+                if k == 0 {
+                    mass += u32::from(l);
+                }
+                let r = sample(mr, xx as f32 + ox, y as f32 + oy)?;
+                sum += libm::fabsf(f32::from(l) - r);
+            }
+        }
+        *c = sum;
+    }
+    if mass == 0 {
+        return None;
+    }
+    let cost = &cost[..2 * radius + 1];
+    let (best, _) = cost.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1))?;
+    if best == 0 || best == 2 * radius {
+        return None;
+    }
+    let (cm, c0, cp) = (cost[best - 1], cost[best], cost[best + 1]);
+    let curv = cm - 2.0 * c0 + cp;
+    let delta = if curv > 0.0 {
+        (0.5 * (cm - cp) / curv).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    };
+    let s = best as f32 - radius as f32 + delta;
+    let pr = [q0[0] + s * e[0], q0[1] + s * e[1]];
+    rig.triangulate(pl, pr).ok().map(|(x, _)| x)
+}
+
 /// Whether a world point lies in the room volume.
 fn in_room(rig: &StereoRig, p: &LocateParams, x: Vec3) -> bool {
     let floor = rig.left_height_above_floor_mm;
@@ -296,19 +405,22 @@ impl Locator {
         &self.params
     }
 
-    /// One frame: the hypotheses of the left and right cameras; `yaw_hint_rad` is the body's
-    /// yaw as last tracked (0 before: the person faces the cameras), which decides which side a
+    /// One frame: the hypotheses of the left and right cameras; `skin` the two cameras' skin
+    /// probability images of the frame (`[left, right]`, for the sub-pixel match, see
+    /// [`LocateParams::refine_px`]; `None`: centroids only); `yaw_hint_rad` is the body's yaw
+    /// as last tracked (0 before: the person faces the cameras), which decides which side a
     /// newly found hand is on.
     pub fn update<R: Rng + ?Sized>(
         &mut self,
         rig: &StereoRig,
         left: &[Hypothesis],
         right: &[Hypothesis],
+        skin: Option<[Mask<'_>; 2]>,
         yaw_hint_rad: f32,
         rng: &mut R,
     ) -> Located {
         match self.params.method {
-            Method::Stereo => self.update_stereo(rig, left, right, yaw_hint_rad),
+            Method::Stereo => self.update_stereo(rig, left, right, skin, yaw_hint_rad),
             Method::Particles => self.update_particles(rig, left, right, rng),
         }
     }
@@ -324,6 +436,7 @@ impl Locator {
         rig: &StereoRig,
         left: &[Hypothesis],
         right: &[Hypothesis],
+        skin: Option<[Mask<'_>; 2]>,
         yaw_hint_rad: f32,
     ) -> Located {
         let p = self.params;
@@ -500,6 +613,10 @@ impl Locator {
                 self.depth[t] = None;
             }
             self.ids[t] = ids;
+            let x = match &skin {
+                Some(m) if p.refine_px > 0 => refine_match(rig, m, &a, x, p.refine_px).unwrap_or(x),
+                _ => x,
+            };
             let x = self.settle(t, rig, x);
             self.last[t] = Some(x);
             out.targets[t] = Some(Seen {
@@ -684,5 +801,254 @@ impl Locator {
         }
         let position = (sum > 0.0 && self.converged[t]).then(|| acc.scale(1.0 / sum));
         (position, best)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::blobs::Ellipse;
+    use crate::body::BodyFrame;
+    use crate::camera::{Camera, Distortion, Extrinsics, Intrinsics};
+    use crate::math::Mat3;
+    use rand_core::SeedableRng;
+
+    const W: u16 = 320;
+    const H: u16 = 240;
+
+    fn rig() -> StereoRig {
+        let k = Intrinsics {
+            fx: 268.0,
+            fy: 268.0,
+            cx: 160.0,
+            cy: 120.0,
+            skew: 0.0,
+            distortion: Distortion::default(),
+            width: W,
+            height: H,
+        };
+        StereoRig {
+            left: Camera::new(k, Extrinsics::IDENTITY).unwrap(),
+            right: Camera::new(
+                k,
+                Extrinsics {
+                    rotation: Mat3::IDENTITY,
+                    translation_mm: Vec3::new(-100.0, 0.0, 0.0),
+                },
+            )
+            .unwrap(),
+            left_height_above_floor_mm: 1100.0,
+        }
+    }
+
+    fn hyp(id: u32, px: [f32; 2], sd: f32) -> Hypothesis {
+        Hypothesis {
+            id,
+            ellipse: Ellipse {
+                cx: px[0],
+                cy: px[1],
+                cxx: sd * sd,
+                cxy: 0.0,
+                cyy: sd * sd,
+            },
+            velocity: [0.0; 2],
+            unsupported: 0,
+            age: 10,
+            blob: 1,
+        }
+    }
+
+    /// Head and hands of a person 2.5 m away facing the cameras: skin-surface points.
+    fn person() -> [Vec3; 3] {
+        let head = Vec3::new(50.0, -600.0, 2500.0);
+        let left = BodyFrame::new(0.0).left;
+        [
+            head,
+            head.add(left.scale(350.0))
+                .add(Vec3::new(0.0, 500.0, -200.0)),
+            head.add(left.scale(-350.0))
+                .add(Vec3::new(0.0, 450.0, -150.0)),
+        ]
+    }
+
+    /// Where the locator puts a target whose skin is at `x`: behind it along the left ray.
+    fn expected(rig: &StereoRig, x: Vec3, offset: f32) -> Vec3 {
+        let o = rig.left.centre_mm();
+        o.add(
+            x.sub(o)
+                .normalized()
+                .unwrap()
+                .scale(x.sub(o).norm() + offset),
+        )
+    }
+
+    fn hyps(
+        rig: &StereoRig,
+        pts: &[Vec3; 3],
+        right_shift: f32,
+    ) -> ([Hypothesis; 3], [Hypothesis; 3]) {
+        let l = core::array::from_fn(|k| hyp(k as u32 + 1, rig.left.project(pts[k]).unwrap(), 3.0));
+        let r = core::array::from_fn(|k| {
+            let p = rig.right.project(pts[k]).unwrap();
+            hyp(k as u32 + 11, [p[0] + right_shift, p[1]], 3.0)
+        });
+        (l, r)
+    }
+
+    #[test]
+    fn stereo_puts_head_and_hands_where_they_are() {
+        let rig = rig();
+        let pts = person();
+        let (l, r) = hyps(&rig, &pts, 0.0);
+        let mut loc = Locator::new(LocateParams::default());
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+        let out = loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+        let p = LocateParams::default();
+        for (t, offset) in [
+            (Target::Head, p.head_offset_mm),
+            (Target::LeftHand, p.hand_offset_mm),
+            (Target::RightHand, p.hand_offset_mm),
+        ] {
+            let x = out.position(t).unwrap();
+            let e = x.sub(expected(&rig, pts[t as usize], offset)).norm();
+            assert!(e < 2.0, "{t:?} is {e} mm off");
+            let seen = out.targets[t as usize].unwrap();
+            assert_eq!(
+                seen.ids,
+                [t as u32 + 1, t as u32 + 11],
+                "{t:?} matched the wrong blobs"
+            );
+        }
+    }
+
+    /// Two skin-probability images with discs at the targets' true (sub-pixel) projections.
+    fn skin_images(rig: &StereoRig, pts: &[Vec3; 3]) -> [std::vec::Vec<u8>; 2] {
+        let cams = [&rig.left, &rig.right];
+        core::array::from_fn(|c| {
+            let mut img = std::vec![0u8; W as usize * H as usize];
+            for x in pts {
+                let p = cams[c].project(*x).unwrap();
+                for y in 0..H as usize {
+                    for u in 0..W as usize {
+                        // a disc of radius 5 px with a one-pixel soft edge
+                        let d = libm::hypotf(u as f32 - p[0], y as f32 - p[1]);
+                        let v = (5.5 - d).clamp(0.0, 1.0) * 255.0;
+                        img[y * W as usize + u] = img[y * W as usize + u].max(v as u8);
+                    }
+                }
+            }
+            img
+        })
+    }
+
+    #[test]
+    fn the_sub_pixel_match_recovers_a_centroid_error() {
+        let rig = rig();
+        let pts = person();
+        // the right blobs' centroids 0.8 px off (their outlines segmented differently): about
+        // 270 mm of depth at 2.5 m
+        let (l, r) = hyps(&rig, &pts, 0.8);
+        let imgs = skin_images(&rig, &pts);
+        let masks = [
+            Mask::new(&imgs[0], W, H, W as usize).unwrap(),
+            Mask::new(&imgs[1], W, H, W as usize).unwrap(),
+        ];
+        let p = LocateParams {
+            depth_smoothing: 0.0,
+            head_depth_smoothing: 0.0,
+            ..LocateParams::default()
+        };
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+        let plain = Locator::new(p).update(&rig, &l, &r, None, 0.0, &mut rng);
+        let refined = Locator::new(p).update(&rig, &l, &r, Some(masks), 0.0, &mut rng);
+        for t in [Target::LeftHand, Target::RightHand] {
+            let want = expected(&rig, pts[t as usize], p.hand_offset_mm);
+            let e0 = plain.position(t).unwrap().sub(want).norm();
+            let e1 = refined.position(t).unwrap().sub(want).norm();
+            assert!(
+                e0 > 150.0,
+                "{t:?}: the centroids alone are only {e0} mm off"
+            );
+            assert!(e1 < 25.0, "{t:?}: refined {e1} mm off (centroids {e0})");
+        }
+        // off: the centroids' answer
+        let off = LocateParams { refine_px: 0, ..p };
+        let o = Locator::new(off).update(&rig, &l, &r, Some(masks), 0.0, &mut rng);
+        assert_eq!(
+            o.position(Target::LeftHand),
+            plain.position(Target::LeftHand)
+        );
+    }
+
+    #[test]
+    fn young_or_missing_hypotheses_locate_nothing_and_nan_never_escapes() {
+        let rig = rig();
+        let pts = person();
+        let (mut l, r) = hyps(&rig, &pts, 0.0);
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+        let mut loc = Locator::new(LocateParams::default());
+        assert_eq!(
+            loc.update(&rig, &[], &[], None, 0.0, &mut rng),
+            Located::default()
+        );
+        for h in &mut l {
+            h.age = 1;
+        }
+        assert_eq!(
+            loc.update(&rig, &l, &r, None, 0.0, &mut rng),
+            Located::default()
+        );
+        for h in &mut l {
+            h.age = 10;
+            h.ellipse.cx = f32::NAN;
+        }
+        for m in [Method::Stereo, Method::Particles] {
+            let mut loc = Locator::new(LocateParams {
+                method: m,
+                ..LocateParams::default()
+            });
+            for _ in 0..5 {
+                let out = loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+                for t in out.targets.iter().flatten() {
+                    assert!(t.position_mm.is_none_or(|x| x.is_finite()), "{m:?}: {t:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_thesis_particles_put_each_target_on_its_centroids() {
+        // eq. 47's cone of T_W = 20 px is wider than the disparity of a 10 cm baseline at
+        // 320 px (11 px at 2.5 m), so every depth from about 1.4 m on weighs about the same:
+        // the particles find the ray of each target (in tests here its depth was about 1 m off:
+        // the stereo match is the default)
+        let rig = rig();
+        let pts = person();
+        let (l, r) = hyps(&rig, &pts, 0.0);
+        let p = LocateParams {
+            method: Method::Particles,
+            ..LocateParams::default()
+        };
+        let mut loc = Locator::new(p);
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(7);
+        let mut out = Located::default();
+        for _ in 0..15 {
+            out = loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+        }
+        for t in Target::ALL {
+            let x = out
+                .position(t)
+                .unwrap_or_else(|| panic!("{t:?} not located"));
+            // its projection within half the cone of the target's centroids in both images
+            for (cam, h) in [(&rig.left, &l[t as usize]), (&rig.right, &r[t as usize])] {
+                let q = cam.project(x).unwrap();
+                let d = libm::hypotf(q[0] - h.ellipse.cx, q[1] - h.ellipse.cy);
+                assert!(
+                    d < 0.5 * p.t_w_px,
+                    "{t:?} projects {d} px from its centroid"
+                );
+            }
+            assert!(in_room(&rig, &p, x), "{t:?} at {x:?} outside the room");
+        }
     }
 }

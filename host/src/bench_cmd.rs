@@ -3,13 +3,14 @@
 //! pip `opencv-python-headless`), and the gesture networks per frame.
 
 use crate::frontend::{background, bench};
-use crate::recognition::dataset::{load_reporting, parse_subjects};
+use crate::recognition::dataset::{load_for, parse_subjects};
 use crate::recognition::features::{FULL, THESIS};
 use crate::recognition::model::{Model, Nets};
-use crate::recognition::train::{I_FULL, I_THESIS};
+use crate::recognition::train::{I_CAMERA, I_FULL, I_THESIS};
 use anyhow::{Result, bail};
 use clap::Subcommand;
 use gesticam_core::mlp::Network;
+use gesticam_core::pose::CAMERA_FEATURES;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -174,7 +175,7 @@ fn gestures(
 ) -> Result<()> {
     let model = Model::load(model)?;
     let subjects = parse_subjects(subjects)?;
-    let seqs = model.prepare_all(load_reporting(msrc12, &subjects)?)?;
+    let seqs = model.prepare_all(load_for(model.manifest.features, msrc12, &subjects)?)?;
     let (f, q, n) = match &model.nets {
         Nets::Thesis(s) => {
             let w = model.ungated_windows::<THESIS, I_THESIS>(&seqs);
@@ -186,6 +187,14 @@ fn gestures(
         }
         Nets::Full(s) => {
             let w = model.ungated_windows::<FULL, I_FULL>(&seqs);
+            (
+                time_nets(&s.f32, &w, repeat),
+                time_nets(&s.q15, &w, repeat),
+                w.len(),
+            )
+        }
+        Nets::Camera(s) => {
+            let w = model.ungated_windows::<CAMERA_FEATURES, I_CAMERA>(&seqs);
             (
                 time_nets(&s.f32, &w, repeat),
                 time_nets(&s.q15, &w, repeat),

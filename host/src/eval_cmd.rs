@@ -2,7 +2,7 @@
 //! event-matching protocol (MSRC-12's), as a table or JSON; optionally every event and every
 //! frame's scores as CSV.
 
-use crate::recognition::dataset::{load_reporting, parse_subjects};
+use crate::recognition::dataset::{load_for, parse_subjects};
 use crate::recognition::eval::{Scores, report, scores};
 use crate::recognition::features::GESTURES;
 use crate::recognition::model::{Manifest, Model};
@@ -30,7 +30,7 @@ impl ModelOn {
     pub fn open(&self) -> Result<(Model, Vec<u32>, Vec<Sequence>)> {
         let model = Model::load(&self.model)?;
         let subjects = parse_subjects(&self.subjects)?;
-        let seqs = load_reporting(&self.msrc12, &subjects)?;
+        let seqs = load_for(model.manifest.features, &self.msrc12, &subjects)?;
         Ok((model, subjects, seqs))
     }
 }
@@ -60,9 +60,29 @@ pub fn seen_by(m: &Manifest, subjects: &[u32]) -> Vec<u32> {
 /// `gesticam eval`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The model and the sequences it is evaluated on.
-    #[command(flatten)]
-    pub on: ModelOn,
+    /// Folder of MSRC-12 sequences or `.gcrec` recordings (or give --scenes).
+    #[arg(long, required_unless_present = "scenes", conflicts_with = "scenes")]
+    pub msrc12: Option<PathBuf>,
+    /// A folder `gesticam synth` rendered: the whole pipeline runs on its stereo video (a
+    /// camera-feature model).
+    #[arg(long)]
+    pub scenes: Option<PathBuf>,
+    /// With --scenes: feed the scenes' true joints through the camera feature function instead
+    /// of the tracker.
+    #[arg(long, requires = "scenes")]
+    pub from_truth: bool,
+    /// With --scenes: a TOML of tracker parameters.
+    #[arg(long, requires = "scenes")]
+    pub tracker_config: Option<PathBuf>,
+    /// With --scenes: the skin table the skin model is trained on (default: the shared data's).
+    #[arg(long, requires = "scenes")]
+    pub skin_table: Option<PathBuf>,
+    /// The model folder.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Subjects whose sequences are read (MSRC-12 or recordings).
+    #[arg(long, default_value = "1-10")]
+    pub subjects: String,
     /// Print JSON (`macro_f1`, `micro_f1`, `arms_macro_f1`, `per_gesture`, …) instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -91,13 +111,45 @@ struct EvalJson<'a> {
 
 /// Runs `gesticam eval`.
 pub fn handle(a: &Args) -> Result<()> {
-    let (model, _, seqs) = a.on.open()?;
-    let overlap = seen_by(&model.manifest, &subjects_of(&seqs));
-    if !overlap.is_empty() {
-        eprintln!(
-            "note: subjects {overlap:?} were used in training, threshold selection or tuning"
-        );
-    }
+    let model = Model::load(&a.model)?;
+    let seqs = match (&a.msrc12, &a.scenes) {
+        (_, Some(dir)) => {
+            if model.manifest.features != crate::recognition::train::FeatureSet::Camera {
+                anyhow::bail!(
+                    "{}: the model reads {:?} features, which no camera gives; train it with --features camera",
+                    a.model.display(),
+                    model.manifest.features
+                );
+            }
+            let scene = crate::tracker::scenes::Scene::open(dir)?;
+            let params = crate::track_cmd::load_tracker_params(a.tracker_config.as_deref())?;
+            let table = a
+                .skin_table
+                .clone()
+                .unwrap_or_else(crate::track_cmd::default_skin_table);
+            let sm = crate::frontend::skin::train(&crate::frontend::skin::load_table(&table)?);
+            crate::tracker::recognize::scene_sequences(
+                &scene,
+                crate::frontend::background::ModelKind::Board,
+                &sm,
+                &params,
+                a.from_truth,
+                !a.json,
+            )?
+        }
+        (Some(dir), None) => {
+            let subjects = parse_subjects(&a.subjects)?;
+            let seqs = load_for(model.manifest.features, dir, &subjects)?;
+            let overlap = seen_by(&model.manifest, &subjects_of(&seqs));
+            if !overlap.is_empty() {
+                eprintln!(
+                    "note: subjects {overlap:?} were used in training, threshold selection or tuning"
+                );
+            }
+            seqs
+        }
+        (None, None) => anyhow::bail!("give --msrc12 DIR or --scenes DIR"),
+    };
     let (c, ns) = model.evaluate(&seqs, a.fixed)?;
     let s = scores(&c);
     if let Some(p) = &a.events {

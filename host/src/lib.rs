@@ -32,6 +32,7 @@ pub mod config_cmd;
 pub mod cv_cmd;
 pub mod eval_cmd;
 pub mod export_cmd;
+pub mod run_cmd;
 pub mod skin_cmd;
 pub mod synth_cmd;
 pub mod track_cmd;

@@ -4,8 +4,8 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use gesticam_host::{
-    background_cmd, bench_cmd, calibrate_cmd, config_cmd, cv_cmd, eval_cmd, export_cmd, skin_cmd,
-    synth_cmd, track_cmd, train_cmd, tune_cmd, vectors_cmd,
+    background_cmd, bench_cmd, calibrate_cmd, config_cmd, cv_cmd, eval_cmd, export_cmd, run_cmd,
+    skin_cmd, synth_cmd, track_cmd, train_cmd, tune_cmd, vectors_cmd,
 };
 
 /// gesticam: arm-gesture recognition from a calibrated stereo pair.
@@ -18,6 +18,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Recognises gestures in a stereo pair of streams: the whole pipeline, events as they
+    /// happen.
+    Run(Box<run_cmd::Args>),
     /// Stereo (or mono) calibration from chessboard images, correspondences or OpenCV YAML.
     Calibrate(Box<calibrate_cmd::Args>),
     /// The background stage (adaptive Gaussian mixture).
@@ -58,6 +61,7 @@ fn main() {
 
 fn run(command: Command) -> Result<()> {
     match command {
+        Command::Run(a) => run_cmd::handle(&a),
         Command::Calibrate(a) => calibrate_cmd::handle(&a),
         Command::Background(a) => background_cmd::handle(&a),
         Command::Skin(a) => skin_cmd::handle(&a),

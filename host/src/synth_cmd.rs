@@ -32,6 +32,9 @@ pub struct Args {
     /// At most this many MSRC-12 sequences of each gesture, from the subjects in order (0 = all).
     #[arg(long, default_value_t = 0)]
     pub per_gesture: u32,
+    /// Only these MSRC-12 gestures, comma-separated numbers 1 to 12 (default: all).
+    #[arg(long, value_delimiter = ',')]
+    pub gestures: Vec<u8>,
     /// Generated motion instead: comma-separated gestures of pointing, hello, attention.
     #[arg(long)]
     pub motion: Option<String>,
@@ -111,6 +114,7 @@ impl Args {
                 dir: dir.clone(),
                 subjects: self.subjects.clone(),
                 per_gesture: self.per_gesture,
+                gestures: self.gestures.clone(),
             },
             (None, Some(m)) => MotionSource::Generated {
                 gestures: m.split(',').map(|g| g.trim().to_string()).collect(),

@@ -47,6 +47,30 @@ enum Action {
         #[arg(long)]
         config: Option<PathBuf>,
     },
+    /// Writes the camera feature set of every sequence of rendered scenes, as the tracker sees
+    /// it (or from the truth's joints), as recordings (`.gcrec`) with the scenes' tags: what a
+    /// camera-feature model trains on.
+    Export {
+        /// A folder `gesticam synth` wrote.
+        #[arg(long)]
+        scenes: PathBuf,
+        /// The folder of recordings to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Features from the truth's joints instead of the tracker.
+        #[arg(long)]
+        from_truth: bool,
+        /// The subject number written into the recordings (default: 1000 + the sequence's
+        /// index); an MSRC-12 sequence keeps its `pNN`.
+        #[arg(long)]
+        subject: Option<u32>,
+        /// The skin table the skin model is trained on (default: the shared data's).
+        #[arg(long)]
+        skin_table: Option<PathBuf>,
+        /// A TOML of tracker parameters.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
     /// Scores the tracker on rendered scenes against their truth.
     Eval {
         /// A folder `gesticam synth` wrote.
@@ -152,6 +176,61 @@ pub fn handle(a: &Args) -> Result<()> {
                 draw.as_deref(),
             )
         }
+        Action::Export {
+            scenes,
+            out,
+            from_truth,
+            subject,
+            skin_table,
+            config,
+        } => {
+            let scene = Scene::open(scenes)?;
+            let params = load_tracker_params(config.as_deref())?;
+            let sm = skin_model(skin_table)?;
+            let seqs = crate::tracker::recognize::scene_sequences(
+                &scene,
+                ModelKind::Board,
+                &sm,
+                &params,
+                *from_truth,
+                true,
+            )?;
+            std::fs::create_dir_all(out)
+                .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+            for mut s in seqs {
+                s.subject = subject.unwrap_or_else(|| {
+                    crate::recognition::dataset::subject_of(std::path::Path::new(&format!(
+                        "{}.csv",
+                        s.name
+                    )))
+                    .unwrap_or(s.subject)
+                });
+                let p = out.join(format!(
+                    "{}.{}",
+                    s.name,
+                    crate::recognition::recording::EXTENSION
+                ));
+                std::fs::write(
+                    &p,
+                    crate::recognition::recording::to_text(
+                        &s,
+                        gesticam_core::pose::CAMERA_FEATURES,
+                    ),
+                )
+                .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", p.display()))?;
+            }
+            println!(
+                "wrote {} recordings of camera features ({}) to {}",
+                scene.names.len(),
+                if *from_truth {
+                    "from the truth's joints"
+                } else {
+                    "as the tracker sees them"
+                },
+                out.display()
+            );
+            Ok(())
+        }
         Action::Eval {
             scenes,
             model,
@@ -182,8 +261,23 @@ pub fn handle(a: &Args) -> Result<()> {
                     r.yaw_median_deg
                 );
                 println!(
-                    "first convergence {:.0} frames after the person appears (median); reacquired {:.0} frames after dropped frames; {:.2} ms per stereo frame (one thread)",
-                    r.converge_frames, r.reacquire_frames, r.ms_per_stereo_frame
+                    "located hands (before the arm filters): median {:.0} mm, {:.0} mm of it in depth (bias {:+.0}) and {:.0} mm across the ray",
+                    r.hand_located_median_mm,
+                    r.hand_depth_median_mm,
+                    r.hand_depth_bias_mm,
+                    r.hand_across_median_mm
+                );
+                let reacquired = if r.reacquire_frames.is_nan() {
+                    "no dropped frames".to_string()
+                } else {
+                    format!(
+                        "reacquired {:.0} frames after dropped frames",
+                        r.reacquire_frames
+                    )
+                };
+                println!(
+                    "first convergence {:.0} frames after the person appears (median); {reacquired}; {:.2} ms per stereo frame (one thread)",
+                    r.converge_frames, r.ms_per_stereo_frame
                 );
             }
             Ok(())

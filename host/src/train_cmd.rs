@@ -1,8 +1,9 @@
 //! `gesticam train`: trains the gesture networks on labelled sequences and writes a model
 //! folder (`model.json`, the blobs, `loss.png`, `loss.csv`).
 
-use crate::recognition::dataset::{load_reporting, parse_subjects};
+use crate::recognition::dataset::{load_for, parse_subjects};
 use crate::recognition::model::train_on;
+use crate::recognition::train::FeatureSet;
 use crate::recognition::train::presets;
 use anyhow::Result;
 use std::path::PathBuf;
@@ -25,6 +26,10 @@ pub struct Args {
     /// A built-in configuration instead of --config.
     #[arg(long, conflicts_with = "config", value_parser = presets::value_parser())]
     pub preset: Option<String>,
+    /// The feature set, over the configuration's: `camera` (what the stereo tracker sees),
+    /// `skeleton` (the 42 Kinect skeleton features) or `thesis` (its nine).
+    #[arg(long, value_parser = ["camera", "skeleton", "thesis"])]
+    pub features: Option<String>,
     /// The model folder to write.
     #[arg(long)]
     pub out: PathBuf,
@@ -32,9 +37,16 @@ pub struct Args {
 
 /// Runs `gesticam train`.
 pub fn handle(a: &Args) -> Result<()> {
-    let cfg = presets::resolve(a.config.as_deref(), a.preset.as_deref())?;
+    let mut cfg = presets::resolve(a.config.as_deref(), a.preset.as_deref())?;
+    if let Some(f) = &a.features {
+        cfg.features = match f.as_str() {
+            "camera" => FeatureSet::Camera,
+            "thesis" => FeatureSet::Thesis,
+            _ => FeatureSet::Full,
+        };
+    }
     let subjects = parse_subjects(&a.subjects)?;
-    let seqs = load_reporting(&a.msrc12, &subjects)?;
+    let seqs = load_for(cfg.features, &a.msrc12, &subjects)?;
     let t0 = Instant::now();
     let model = train_on(&seqs, &subjects, &cfg, true)?;
     let total = t0.elapsed().as_secs_f64();

@@ -2,7 +2,7 @@
 //! recordings (e.g. a new user's), the networks unchanged.
 
 use crate::eval_cmd::{ModelOn, seen_by, subjects_of};
-use crate::recognition::dataset::load_reporting;
+use crate::recognition::dataset::load_for;
 use crate::recognition::model::tune_with;
 use anyhow::{Context, Result};
 use std::path::PathBuf;
@@ -37,7 +37,11 @@ pub fn handle(a: &Args) -> Result<()> {
     // `load` refuses a folder without sequences of the subjects asked for, naming both
     let (mut model, _, mut seqs) = a.on.open()?;
     if let Some(dir) = &a.with_validation {
-        seqs.extend(load_reporting(dir, &model.manifest.validation_subjects)?);
+        seqs.extend(load_for(
+            model.manifest.features,
+            dir,
+            &model.manifest.validation_subjects,
+        )?);
     }
     let present = subjects_of(&seqs);
     let overlap = seen_by(&model.manifest, &present);

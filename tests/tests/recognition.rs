@@ -51,6 +51,7 @@ fn synthetic(subject: u32, g: u8, frames: usize) -> Sequence {
         // synthetic positions in "shoulder widths", and limb lengths of one such unit (so
         // every position unit gives the same positions)
         unit: PositionUnit::ShoulderWidth,
+        kind: Default::default(),
         body_scale: vec![[1.0; 2]; frames],
     }
 }

@@ -15,6 +15,7 @@ use crate::arm_tracker::{ArmError, ArmInput, ArmParams, ArmTracker, HandSeen, Po
 use crate::camera::{CameraError, StereoRig};
 use crate::image::{ImageError, Mask, YuyvFrame};
 use crate::locate::{LocateParams, Located, Locator, Target};
+use crate::pose::CameraPose;
 use crate::skin::SkinModel;
 use core::fmt;
 use rand_core::SeedableRng;
@@ -119,6 +120,22 @@ pub struct TrackerOutput {
     pub pose: Option<Pose>,
     /// The front ends' counts, left and right.
     pub frontend: [FrontEndStats; 2],
+}
+
+impl TrackerOutput {
+    /// The frame's pose as the camera features read it ([`crate::pose::CameraPose`]): the
+    /// tracked head, yaw and arm angles, and each hand where the locator found it (the arm
+    /// filter's hand where it did not). `None` without a pose.
+    pub fn camera_pose(&self) -> Option<CameraPose> {
+        let p = self.pose?;
+        let hand = |t: Target, k: usize| self.located.position(t).unwrap_or(p.hands_mm[k]);
+        Some(CameraPose {
+            head_mm: p.head_mm,
+            yaw_rad: p.yaw_rad,
+            angles: p.angles,
+            hands_mm: [hand(Target::LeftHand, 0), hand(Target::RightHand, 1)],
+        })
+    }
 }
 
 /// Erodes a mask with a 3x3 square: a pixel stays 255 only when its 8 neighbours are 255 (the
@@ -228,10 +245,19 @@ impl<'a, const K: usize, const C: usize, const L: usize> StereoTracker<'a, K, C,
             self.left.push(left).map_err(TrackerError::FrontEnd)?,
             self.right.push(right).map_err(TrackerError::FrontEnd)?,
         ];
+        let skin = [
+            self.left
+                .skin_probability()
+                .map_err(TrackerError::FrontEnd)?,
+            self.right
+                .skin_probability()
+                .map_err(TrackerError::FrontEnd)?,
+        ];
         let located = self.locator.update(
             &self.rig,
             self.left.hypotheses(),
             self.right.hypotheses(),
+            Some(skin),
             self.yaw,
             &mut self.rng,
         );

@@ -32,6 +32,7 @@ pub mod frontend;
 pub mod kinematics;
 pub mod particles;
 pub mod recog;
+pub mod tracker;
 
 /// Magic bytes of a vector file.
 pub const MAGIC: [u8; 4] = *b"GCVT";
@@ -128,6 +129,9 @@ pub enum Group {
     Blobs = 13,
     /// The whole front end: background, skin, blobs, hypotheses.
     Frontend = 14,
+    /// The stereo tracker (both front ends, the locator, the arm filters) and the camera
+    /// features of its poses over a stereo sequence.
+    Tracker = 15,
     /// f32 gesture-network inference from a postcard blob.
     MlpF32 = 20,
     /// int16 gesture-network inference beside f32, with the stated error bound checked.
@@ -138,7 +142,7 @@ pub enum Group {
 
 impl Group {
     /// Every group, in file order.
-    pub const ALL: [Group; 13] = [
+    pub const ALL: [Group; 14] = [
         Group::CameraProject,
         Group::CameraUnproject,
         Group::KinematicsForward,
@@ -149,6 +153,7 @@ impl Group {
         Group::Skin,
         Group::Blobs,
         Group::Frontend,
+        Group::Tracker,
         Group::MlpF32,
         Group::MlpInt16,
         Group::Gestures,
@@ -174,6 +179,7 @@ impl Group {
             Group::Skin => "skin",
             Group::Blobs => "blobs",
             Group::Frontend => "frontend",
+            Group::Tracker => "tracker",
             Group::MlpF32 => "mlp.f32",
             Group::MlpInt16 => "mlp.int16",
             Group::Gestures => "gestures",
@@ -188,6 +194,7 @@ impl Group {
             Group::Particles => "filter step",
             Group::MlpF32 | Group::MlpInt16 => "window",
             Group::Gestures => "sequence",
+            Group::Tracker => "stereo frame",
             _ => "frame",
         }
     }
@@ -210,12 +217,19 @@ pub struct Work<'a> {
     pub nets_q: &'a mut [recog::BoardNetQ],
 }
 
+const fn max(a: usize, b: usize) -> usize {
+    if a > b { a } else { b }
+}
+
+/// The tracker group's needs at its largest frame (128x96).
+const TRACKER_WORK: (usize, usize, usize) = tracker::work_len(128, 96);
+
 /// Bytes of [`Work::u8s`] every group fits in.
-pub const WORK_U8: usize = 4 * 160 * 120;
+pub const WORK_U8: usize = max(4 * 160 * 120, TRACKER_WORK.0);
 /// Values of [`Work::u16s`] every group fits in.
-pub const WORK_U16: usize = 160 * 120 * 8;
+pub const WORK_U16: usize = max(160 * 120 * 8, TRACKER_WORK.1);
 /// Values of [`Work::u32s`] every group fits in.
-pub const WORK_U32: usize = 80 * 60 + 1;
+pub const WORK_U32: usize = max(80 * 60 + 1, TRACKER_WORK.2);
 
 /// What a computed vector produced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -247,6 +261,7 @@ pub fn compute(
         Group::Skin => frontend::compute_skin(&mut r, &mut w, work)?,
         Group::Blobs => frontend::compute_blobs(&mut r, &mut w, work)?,
         Group::Frontend => frontend::compute_frontend(&mut r, &mut w, work)?,
+        Group::Tracker => tracker::compute(&mut r, &mut w, work)?,
         Group::MlpF32 => recog::compute_f32(&mut r, &mut w)?,
         Group::MlpInt16 => recog::compute_q15(&mut r, &mut w)?,
         Group::Gestures => recog::compute_gestures(&mut r, &mut w, work)?,

@@ -4,11 +4,11 @@
 //! Guarantees: a fold's test subjects are never seen by its model (neither for training,
 //! early stopping nor the decision settings).
 
-use crate::recognition::dataset::load_reporting;
+use crate::recognition::dataset::load_for;
 use crate::recognition::eval::{Counts, Prf, scores};
 use crate::recognition::model::train_on;
 use crate::recognition::sequence::Sequence;
-use crate::recognition::train::TrainConfig;
+use crate::recognition::train::{FeatureSet, TrainConfig};
 use anyhow::{Result, bail};
 use serde::Serialize;
 use std::path::Path;
@@ -64,10 +64,20 @@ pub fn cv_rows(
             subjects.len()
         );
     }
-    let seqs = load_reporting(dir, subjects)?;
     let folds: Vec<Vec<u32>> = subjects.chunks(fold_size).map(|c| c.to_vec()).collect();
     let mut rows = Vec::new();
+    // the sequences of each feature kind, read once
+    let (mut skeleton, mut camera): (Option<Vec<Sequence>>, Option<Vec<Sequence>>) = (None, None);
     for cfg in configs {
+        let slot = if cfg.features == FeatureSet::Camera {
+            &mut camera
+        } else {
+            &mut skeleton
+        };
+        if slot.is_none() {
+            *slot = Some(load_for(cfg.features, dir, subjects)?);
+        }
+        let seqs: &[Sequence] = slot.as_deref().unwrap_or(&[]);
         let with_fixed = cfg.name == "better";
         let mut pooled = Counts::default();
         let mut pooled_q = Counts::default();
@@ -80,7 +90,7 @@ pub fn cv_rows(
                 .copied()
                 .filter(|s| !test.contains(s))
                 .collect();
-            let model = train_on(&seqs, &train_s, cfg, false)?;
+            let model = train_on(seqs, &train_s, cfg, false)?;
             secs.push(model.manifest.train_seconds);
             let test_seqs: Vec<Sequence> = seqs
                 .iter()

@@ -44,10 +44,15 @@ pub fn parse_subjects(s: &str) -> Result<Vec<u32>> {
     Ok(out)
 }
 
-/// Loads one MSRC-12 sequence (skeleton file and its tagstream).
+/// Loads one MSRC-12 sequence (skeleton file and its tagstream) with the 42 skeleton features.
 pub fn load_msrc12_sequence(csv: &Path, tags: Option<&Path>) -> Result<Sequence> {
+    load_msrc12_as(csv, tags, false)
+}
+
+/// Loads one MSRC-12 sequence with the camera feature set ([`crate::recognition::camera`]) or
+/// the skeleton features.
+pub fn load_msrc12_as(csv: &Path, tags: Option<&Path>, camera: bool) -> Result<Sequence> {
     let frames = msrc12::load_csv(csv)?;
-    let (features, body_scale) = skeleton_features(&frames);
     let mut tf = Vec::new();
     if let Some(t) = tags {
         for tag in msrc12::load_tagstream(t)? {
@@ -66,18 +71,31 @@ pub fn load_msrc12_sequence(csv: &Path, tags: Option<&Path>) -> Result<Sequence>
         .trim_end_matches(".gz")
         .trim_end_matches(".csv")
         .to_string();
+    let subject = subject_of(csv).with_context(|| format!("{}: no _pNN subject", csv.display()))?;
+    if camera {
+        return Ok(crate::recognition::camera::camera_sequence(
+            name, subject, &frames, tf,
+        ));
+    }
+    let (features, body_scale) = skeleton_features(&frames);
     Ok(Sequence {
         name,
-        subject: subject_of(csv).with_context(|| format!("{}: no _pNN subject", csv.display()))?,
+        subject,
         frames: features,
         tags: tf,
         unit: PositionUnit::ShoulderWidth,
+        kind: Default::default(),
         body_scale,
     })
 }
 
 /// Every MSRC-12 sequence of `dir` whose subject is in `subjects`, in name order.
 pub fn load_msrc12(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
+    load_msrc12_features(dir, subjects, false)
+}
+
+/// [`load_msrc12`] with the camera feature set when `camera`.
+pub fn load_msrc12_features(dir: &Path, subjects: &[u32], camera: bool) -> Result<Vec<Sequence>> {
     let list = msrc12::list_sequences(dir)?;
     let chosen: Vec<(PathBuf, Option<PathBuf>)> = list
         .into_iter()
@@ -88,7 +106,7 @@ pub fn load_msrc12(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
     }
     chosen
         .iter()
-        .map(|(c, t)| load_msrc12_sequence(c, t.as_deref()))
+        .map(|(c, t)| load_msrc12_as(c, t.as_deref(), camera))
         .collect()
 }
 
@@ -97,8 +115,14 @@ pub fn load_msrc12(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
 /// one of the recogniser's gestures (`G1`…`G12`): a recording that tags another gesture of the
 /// vocabulary (`pointing`, …) is refused by name, since no model here has a network for it.
 pub fn load_dir(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
+    load_dir_as(dir, subjects, false)
+}
+
+/// [`load_dir`] with MSRC-12 skeletons turned into the camera feature set when `camera`
+/// (recordings hold their own feature set, checked where a model reads them).
+pub fn load_dir_as(dir: &Path, subjects: &[u32], camera: bool) -> Result<Vec<Sequence>> {
     let seqs = if msrc12::list_sequences(dir).is_ok() {
-        load_msrc12(dir, subjects)?
+        load_msrc12_features(dir, subjects, camera)?
     } else {
         crate::recognition::recording::load_dir(dir, subjects)?
     };
@@ -119,8 +143,19 @@ pub fn load_dir(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
 /// [`load_dir`] with a one-line summary on standard error (sequences, frames, tags, seconds):
 /// what every recognition command prints after reading its data.
 pub fn load_reporting(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
+    load_for(crate::recognition::train::FeatureSet::Full, dir, subjects)
+}
+
+/// [`load_reporting`] of the sequences a model of `features` reads: MSRC-12 skeletons as the
+/// camera feature set for a camera model, as skeleton features otherwise.
+pub fn load_for(
+    features: crate::recognition::train::FeatureSet,
+    dir: &Path,
+    subjects: &[u32],
+) -> Result<Vec<Sequence>> {
     let t0 = Instant::now();
-    let s = load_dir(dir, subjects)?;
+    let camera = features == crate::recognition::train::FeatureSet::Camera;
+    let s = load_dir_as(dir, subjects, camera)?;
     eprintln!(
         "loaded {} sequences, {} frames, {} tags in {:.1} s",
         s.len(),

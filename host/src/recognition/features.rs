@@ -490,6 +490,7 @@ mod tests {
             frames: f.clone(),
             tags: Vec::new(),
             unit: PositionUnit::ShoulderWidth,
+            kind: Default::default(),
             body_scale: scale.clone(),
         };
         assert!(matches!(

@@ -160,6 +160,7 @@ mod tests {
                 gesture: 2,
             }],
             unit: PositionUnit::ArmLength,
+            kind: Default::default(),
             body_scale: Vec::new(),
         }
     }

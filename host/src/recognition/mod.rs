@@ -6,7 +6,7 @@
 //! |---|---|---|
 //! | skeletons | [`msrc12`] | the one loader of MSRC-12 Kinect recordings |
 //! | arm frames | [`torso`] | a skeleton's arm points in each arm's kinematic base frame |
-//! | features | [`features`] | pose features of a skeleton frame, their units |
+//! | features | [`features`], [`camera`] | pose features of a skeleton frame, their units; the camera feature set of a skeleton |
 //! | sequences | [`sequence`], [`recording`], [`dataset`] | labelled feature sequences, the `.gcrec` format, folders by subject |
 //! | labels | [`labels`] | stroke, preparation and retraction targets from the action points |
 //! | training | [`train`] | configuration and presets, window samples, optimisers, networks |
@@ -14,6 +14,7 @@
 //! | scores | [`eval`], [`cv`] | the event-matching protocol; leave-subjects-out cross-validation |
 //! | pictures | [`plot`] | loss curves |
 
+pub mod camera;
 pub mod cv;
 pub mod dataset;
 pub mod eval;

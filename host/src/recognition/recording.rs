@@ -4,7 +4,8 @@
 //! ```text
 //! gesticam-recording 1
 //! subject 11
-//! features 9              # 9 (the thesis's pose parameters) or 42 (all, see features.rs)
+//! features 9              # 9 (the thesis's pose parameters) or 42 (all, see features.rs), or
+//!                         # 32: the camera feature set (gesticam_core::pose)
 //! unit arm-length         # optional: the unit of the position features, shoulder-width (the
 //!                         # default, what files without the line hold), arm-length or
 //!                         # body-lengths (see features::PositionUnit)
@@ -22,8 +23,9 @@
 use crate::recognition::features::{
     FULL, PositionUnit, THESIS, VOCABULARY, gesture_index, gesture_name,
 };
-use crate::recognition::sequence::{Sequence, TagFrame};
+use crate::recognition::sequence::{FeatureKind, Sequence, TagFrame};
 use anyhow::{Context, Result, anyhow, bail};
+use gesticam_core::pose::CAMERA_FEATURES;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -67,8 +69,13 @@ pub fn parse(text: &str, path: &Path) -> Result<Sequence> {
                     .next()
                     .ok_or_else(|| err(i, "features needs a count".into()))?;
                 let n: usize = v.parse().map_err(|_| err(i, format!("features {v:?}")))?;
-                if n != THESIS && n != FULL {
-                    return Err(err(i, format!("features {n}, expected {THESIS} or {FULL}")));
+                if n != THESIS && n != FULL && n != CAMERA_FEATURES {
+                    return Err(err(
+                        i,
+                        format!(
+                            "features {n}, expected {THESIS} or {FULL} (skeleton) or {CAMERA_FEATURES} (camera)"
+                        ),
+                    ));
                 }
                 nfeat = Some(n);
             }
@@ -137,6 +144,11 @@ pub fn parse(text: &str, path: &Path) -> Result<Sequence> {
         frames,
         tags: tags.into_iter().map(|(_, t)| t).collect(),
         unit,
+        kind: if nfeat == Some(CAMERA_FEATURES) {
+            FeatureKind::Camera
+        } else {
+            FeatureKind::Skeleton
+        },
         body_scale: Vec::new(),
     })
 }
@@ -145,7 +157,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Sequence> {
 /// 42, the `unit` of its positions).
 pub fn to_text(seq: &Sequence, features: usize) -> String {
     let mut s = format!("{HEADER}\nsubject {}\nfeatures {features}\n", seq.subject);
-    if features == FULL {
+    if features == FULL && seq.kind == FeatureKind::Skeleton {
         let _ = writeln!(s, "unit {}", seq.unit.name());
     }
     for f in &seq.frames {

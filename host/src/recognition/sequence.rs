@@ -18,6 +18,19 @@ pub struct TagFrame {
     pub gesture: u8,
 }
 
+/// Which feature layout a sequence's frames hold.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FeatureKind {
+    /// The 42 skeleton features of [`crate::recognition::features`] (their first 9 are the
+    /// thesis's).
+    #[default]
+    Skeleton,
+    /// The camera feature set of `gesticam_core::pose` in the first
+    /// `gesticam_core::pose::CAMERA_FEATURES` slots (the rest NaN).
+    Camera,
+}
+
 /// One labelled sequence of pose features.
 #[derive(Clone, Debug)]
 pub struct Sequence {
@@ -29,8 +42,10 @@ pub struct Sequence {
     pub frames: Vec<Option<[f32; FULL]>>,
     /// Action points.
     pub tags: Vec<TagFrame>,
-    /// The unit of the position features in `frames`.
+    /// The unit of the position features in `frames` (skeleton features).
     pub unit: PositionUnit,
+    /// The layout of `frames`.
+    pub kind: FeatureKind,
     /// Per frame, the factors from shoulder widths to arm lengths and to leg lengths (see
     /// [`skeleton_features`](crate::recognition::features::skeleton_features)); empty when not known (recordings, resampled copies).
     pub body_scale: Vec<[f32; 2]>,
@@ -44,6 +59,12 @@ impl Sequence {
     /// Limb lengths cannot be turned back into shoulder widths, and a sequence without
     /// `body_scale` cannot be converted: both are errors naming the sequence.
     pub fn in_unit(&self, unit: PositionUnit) -> Result<Cow<'_, Sequence>> {
+        if self.kind == FeatureKind::Camera {
+            bail!(
+                "{}: holds camera features; a skeleton-feature model cannot read it (train with --features camera)",
+                self.name
+            );
+        }
         if self.unit == unit {
             return Ok(Cow::Borrowed(self));
         }
@@ -86,6 +107,7 @@ impl Sequence {
             frames,
             tags: self.tags.clone(),
             unit,
+            kind: FeatureKind::Skeleton,
             body_scale: Vec::new(),
         }))
     }

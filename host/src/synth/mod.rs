@@ -536,6 +536,7 @@ fn write_recording(stage: &Stage, k: usize, m: &Motion, p: &Path) -> Result<()> 
         frames: feats,
         tags,
         unit: PositionUnit::ShoulderWidth,
+        kind: Default::default(),
         body_scale,
     };
     let seq = seq.in_unit(PositionUnit::BodyLengths)?;

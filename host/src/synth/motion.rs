@@ -87,7 +87,8 @@ pub fn load(src: &MotionSource, seed: u64, max_frames: u32) -> Result<Vec<Motion
             dir,
             subjects,
             per_gesture,
-        } => load_msrc12(dir, &parse_subjects(subjects)?, *per_gesture)?,
+            gestures,
+        } => load_msrc12(dir, &parse_subjects(subjects)?, *per_gesture, gestures)?,
         MotionSource::Generated { gestures, count } => {
             let kinds = gestures
                 .iter()
@@ -112,8 +113,13 @@ pub fn load(src: &MotionSource, seed: u64, max_frames: u32) -> Result<Vec<Motion
 }
 
 /// MSRC-12 sequences of `subjects` (in name order), at most `per_gesture` of each gesture
-/// (0 = all).
-fn load_msrc12(dir: &std::path::Path, subjects: &[u32], per_gesture: u32) -> Result<Vec<Motion>> {
+/// (0 = all), of `only` these gestures (empty = all).
+fn load_msrc12(
+    dir: &std::path::Path,
+    subjects: &[u32],
+    per_gesture: u32,
+    only: &[u8],
+) -> Result<Vec<Motion>> {
     let list = msrc12::list_sequences(dir)?;
     let mut taken = [0u32; 13];
     let mut out = Vec::new();
@@ -122,7 +128,9 @@ fn load_msrc12(dir: &std::path::Path, subjects: &[u32], per_gesture: u32) -> Res
             let g = gesture_of(csv)
                 .filter(|g| (1..=12).contains(g))
                 .with_context(|| format!("{}: no gesture number in the name", csv.display()))?;
-            if per_gesture > 0 && taken[g as usize] >= per_gesture {
+            if (per_gesture > 0 && taken[g as usize] >= per_gesture)
+                || (!only.is_empty() && !only.contains(&g))
+            {
                 continue;
             }
             taken[g as usize] += 1;

@@ -21,6 +21,9 @@ pub enum MotionSource {
         /// At most this many sequences of each gesture, taken from the subjects in order
         /// (0 = all).
         per_gesture: u32,
+        /// Only these gestures (MSRC-12 numbers 1..=12; empty = all).
+        #[serde(default)]
+        gestures: Vec<u8>,
     },
     /// The motion generator of the thesis's three gestures ([`super::motion::generate`]).
     Generated {
@@ -191,8 +194,13 @@ impl SceneSettings {
                     }
                 }
             }
-            MotionSource::Msrc12 { subjects, .. } => {
+            MotionSource::Msrc12 {
+                subjects, gestures, ..
+            } => {
                 crate::recognition::dataset::parse_subjects(subjects)?;
+                if let Some(g) = gestures.iter().find(|g| !(1..=12).contains(*g)) {
+                    bail!("gesture {g}: MSRC-12 gestures are 1 to 12");
+                }
             }
         }
         if let BackgroundSource::Image {

@@ -16,6 +16,7 @@ use anyhow::{Context, Result, anyhow};
 use gesticam_core::arm_tracker::Pose;
 use gesticam_core::camera::StereoRig;
 use gesticam_core::image::YuyvFrame;
+use gesticam_core::locate::Target;
 use gesticam_core::math::Vec3;
 use gesticam_core::pipeline::tracker::{
     StereoTracker, TrackerBuffers, TrackerOutput, TrackerParams,
@@ -87,6 +88,15 @@ pub struct TrackReport {
     pub ms_per_stereo_frame: f64,
     /// The 90th percentile of the wrist error, mm.
     pub wrist_p90_mm: f64,
+    /// Median 3D error of the located hands (the locator's output, before the arm filters)
+    /// against the truth's hand centres, mm, over the frames scored where a hand was located.
+    pub hand_located_median_mm: f64,
+    /// Its part along the left camera's ray (depth), median of the absolute value, mm.
+    pub hand_depth_median_mm: f64,
+    /// Its part across the ray, median, mm.
+    pub hand_across_median_mm: f64,
+    /// The median of the depth part's sign-kept value (positive: located behind the truth), mm.
+    pub hand_depth_bias_mm: f64,
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -112,6 +122,10 @@ struct Errors {
     elbow: Vec<f64>,
     head: Vec<f64>,
     yaw: Vec<f64>,
+    hand: Vec<f64>,
+    hand_depth: Vec<f64>,
+    hand_across: Vec<f64>,
+    hand_bias: Vec<f64>,
     converge: Vec<f64>,
     reacquire: Vec<f64>,
     frames: usize,
@@ -224,6 +238,26 @@ fn score_sequence<const K: usize, const C: usize, const L: usize>(
             e.elbow.push(dist(pose.elbows_mm[0], j["elbow_left"]));
             e.elbow.push(dist(pose.elbows_mm[1], j["elbow_right"]));
             e.head.push(dist(pose.head_mm, j["head"]));
+            let o = scene.rig.left.centre_mm();
+            for (t, name) in [
+                (Target::LeftHand, "hand_left"),
+                (Target::RightHand, "hand_right"),
+            ] {
+                if let Some(x) = out.located.position(t) {
+                    let truth = Vec3::from_array(j[name]);
+                    let d = x.sub(truth);
+                    let ray = truth
+                        .sub(o)
+                        .normalized()
+                        .unwrap_or(Vec3::new(0.0, 0.0, 1.0));
+                    let along = d.dot(ray);
+                    e.hand.push(f64::from(d.norm()));
+                    e.hand_depth.push(f64::from(along.abs()));
+                    e.hand_bias.push(f64::from(along));
+                    e.hand_across
+                        .push(f64::from(d.sub(ray.scale(along)).norm()));
+                }
+            }
             if let Some(y) = tr.yaw_rad {
                 let d = (pose.yaw_rad - y + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
                     - std::f32::consts::PI;
@@ -276,6 +310,10 @@ pub fn eval(
         scored: e.head.len(),
         never_converged: e.never,
         ms_per_stereo_frame: 1e3 * e.seconds / e.frames.max(1) as f64,
+        hand_located_median_mm: median(&mut e.hand),
+        hand_depth_median_mm: median(&mut e.hand_depth),
+        hand_across_median_mm: median(&mut e.hand_across),
+        hand_depth_bias_mm: median(&mut e.hand_bias),
     })
 }
 

@@ -10,14 +10,18 @@ pub mod scene;
 
 use gesticam_core::background::BackgroundParams;
 use gesticam_core::blobs::BlobParams;
+use gesticam_core::camera::StereoRig;
 use gesticam_core::camera::{Distortion, Intrinsics};
 use gesticam_core::gate::GateConfig;
 use gesticam_core::gestures::{DeciderConfig, Hand, HandRule, PoseNorm, Role};
 use gesticam_core::hypotheses::TrackParams;
 use gesticam_core::kinematics::ArmLengths;
+use gesticam_core::locate::{LocateParams, Method};
 use gesticam_core::mlp::blob;
 use gesticam_core::mlp::fixed::quantize;
+use gesticam_core::pipeline::tracker::TrackerParams;
 use gesticam_core::skin::{BINS, SkinModel, SkinParams};
+use gesticam_core::vectors::tracker;
 use gesticam_core::vectors::{
     self, Group, HEADER_LEN, VectorError, Work, Writer, camera, frontend, kinematics, particles,
     recog,
@@ -174,7 +178,7 @@ fn camera_cases() -> Vec<(Intrinsics, [f32; 3], [f32; 3])> {
 }
 
 /// Builds the whole vector file.
-pub fn generate() -> Result<Vec<u8>, VectorError> {
+pub fn generate() -> anyhow::Result<Vec<u8>> {
     let mut rng = Pcg32::seed_from_u64(SEED);
     let mut b = Builder {
         records: Vec::new(),
@@ -305,9 +309,139 @@ pub fn generate() -> Result<Vec<u8>, VectorError> {
     })?;
 
     image_stages(&mut b)?;
+    tracker_stage(&mut b)?;
     recog_synthetic(&mut b, &mut rng)?;
 
-    b.finish()
+    Ok(b.finish()?)
+}
+
+/// One stereo frame: the left and right YUYV images.
+pub type StereoFrame = (Vec<u8>, Vec<u8>);
+
+/// A deterministic UCI-format skin table (`B G R label`): skin rows spread around the usual
+/// skin tones, non-skin rows over the whole cube, so the tracker vector needs no data set.
+fn synthetic_skin_table() -> String {
+    let mut rng = Pcg32::seed_from_u64(SEED ^ 0x736b_696e);
+    let mut text = String::new();
+    for _ in 0..3000 {
+        let r = 150 + rng.next_u32() % 80;
+        let g = (r * 62 / 100 + rng.next_u32() % 30).min(255);
+        let b = (r * 48 / 100 + rng.next_u32() % 30).min(255);
+        text.push_str(&format!("{b} {g} {r} 1\n"));
+    }
+    for _ in 0..6000 {
+        let c = rng.next_u32();
+        text.push_str(&format!(
+            "{} {} {} 2\n",
+            c & 0xff,
+            (c >> 8) & 0xff,
+            (c >> 16) & 0xff
+        ));
+    }
+    text
+}
+
+/// The stereo scene of the tracker vectors: the motion generator's pointing gesture rendered
+/// at 128x96 through the bundled rig, a person 800 mm nearer than the default so the hands
+/// are blobs at that size; two frames of the empty room, then twelve frames from the moment
+/// the person is in view. Rendered into a temporary folder that is removed afterwards.
+pub fn tracker_scene() -> anyhow::Result<(StereoRig, SkinModel, Vec<StereoFrame>)> {
+    use crate::synth::settings::{
+        BackgroundSource, DropMode, MotionSource, SceneSettings, Sleeves,
+    };
+    use anyhow::Context;
+    let dir = std::env::temp_dir().join(format!("gesticam-vectors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let result = (|| {
+        let table = dir.join("skin.txt");
+        std::fs::write(&table, synthetic_skin_table())
+            .with_context(|| format!("cannot write {}", table.display()))?;
+        let s = SceneSettings {
+            motion: MotionSource::Generated {
+                gestures: vec!["pointing".into()],
+                count: 1,
+            },
+            rig: "bundled".into(),
+            size: [128, 96],
+            camera_offset_mm: [0.0, 0.0, 800.0],
+            camera_rotation_deg: [0.0; 3],
+            background: BackgroundSource::Room,
+            skin_table: table.clone(),
+            sleeves: Sleeves::Mixed,
+            noise: 2.0,
+            drift: 0.0,
+            light_steps: Vec::new(),
+            exposure_right: 0.95,
+            seed: 3,
+            drop: Vec::new(),
+            drop_mode: DropMode::Repeat,
+            rig_error_deg: 0.0,
+            sync_offset_frames: 0,
+            max_frames: 40,
+            lead_in_frames: 4,
+        };
+        let scene = dir.join("scene");
+        let summary = crate::synth::render_scene(&s, &scene, None, false)?;
+        let name = summary.names.first().context("the scene has no sequence")?;
+        let truth = crate::synth::read_truth(&scene, name)?;
+        let entry = truth
+            .iter()
+            .position(|t| t.joints_mm.is_some())
+            .context("the person never appears")?;
+        let mut left =
+            crate::frontend::frames::Y4mReader::open(&scene.join(format!("{name}.left.y4m")))?;
+        let mut right =
+            crate::frontend::frames::Y4mReader::open(&scene.join(format!("{name}.right.y4m")))?;
+        let mut frames = Vec::new();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let mut t = 0;
+        while left.next_into(&mut a)? && right.next_into(&mut b)? {
+            if t < 2 || (entry..entry + 12).contains(&t) {
+                frames.push((a.clone(), b.clone()));
+            }
+            t += 1;
+        }
+        let rig = crate::synth::scene_rig(&scene)?;
+        let skin = crate::frontend::skin::train(&crate::frontend::skin::load_table(&table)?);
+        Ok((rig, skin, frames))
+    })();
+    let _ = std::fs::remove_dir_all(&dir);
+    result
+}
+
+fn tracker_stage(b: &mut Builder) -> anyhow::Result<()> {
+    let (rig, skin, frames) = tracker_scene()?;
+    let (w, h) = (rig.left.intrinsics().width, rig.left.intrinsics().height);
+    let refs: Vec<(&[u8], &[u8])> = frames
+        .iter()
+        .map(|(l, r)| (l.as_slice(), r.as_slice()))
+        .collect();
+    let params = TrackerParams::default();
+    b.add(Group::Tracker, |wr| {
+        tracker::encode_tracker(wr, &rig, &params, &skin, w, h, &refs)
+    })?;
+    // the same with the thesis's particles in space
+    let particles = TrackerParams {
+        locate: LocateParams {
+            method: Method::Particles,
+            ..LocateParams::default()
+        },
+        ..params
+    };
+    b.add(Group::Tracker, |wr| {
+        tracker::encode_tracker(wr, &rig, &particles, &skin, w, h, &refs[..8])
+    })?;
+    // refusals: a rig for another size, parameters the tracker refuses
+    let other = rig.scaled_to(64, 48)?;
+    b.add(Group::Tracker, |wr| {
+        tracker::encode_tracker(wr, &other, &params, &skin, w, h, &refs[..1])
+    })?;
+    let mut bad = params;
+    bad.frontend.blobs.t_low = 0;
+    b.add(Group::Tracker, |wr| {
+        tracker::encode_tracker(wr, &rig, &bad, &skin, w, h, &refs[..1])
+    })?;
+    Ok(())
 }
 
 /// A seeded random board network (weights uniform in ±2.4/(fan-in+1), the thesis's
@@ -652,6 +786,68 @@ fn image_stages(b: &mut Builder) -> Result<(), VectorError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tracker_scene_converges_and_gives_features() {
+        use gesticam_core::pipeline::frontend::{FrontEnd, FrontEndBuffers};
+        use gesticam_core::pipeline::tracker::{StereoTracker, TrackerBuffers};
+        use gesticam_core::pose::PoseFeatures;
+        let (rig, skin, frames) = tracker_scene().unwrap();
+        assert_eq!(frames.len(), 14);
+        let (w, h) = (rig.left.intrinsics().width, rig.left.intrinsics().height);
+        let (nm, nb, nl, ns) = FrontEnd::<2, 1, 1>::lens(w, h);
+        let mut m = [vec![0u16; nm], vec![0u16; nm]];
+        let mut k = [vec![0u8; nb], vec![0u8; nb]];
+        let mut l = [vec![0u16; nl], vec![0u16; nl]];
+        let mut p = [vec![0u16; ns], vec![0u16; ns]];
+        let mut a = [vec![0u32; ns], vec![0u32; ns]];
+        let mut e = vec![0u8; StereoTracker::<2, 1, 1>::eroded_len(w, h)];
+        let [m0, m1] = &mut m;
+        let [k0, k1] = &mut k;
+        let [l0, l1] = &mut l;
+        let [p0, p1] = &mut p;
+        let [a0, a1] = &mut a;
+        let buf = TrackerBuffers {
+            left: FrontEndBuffers {
+                model: m0,
+                masks: k0,
+                labels: l0,
+                parent: p0,
+                area: a0,
+            },
+            right: FrontEndBuffers {
+                model: m1,
+                masks: k1,
+                labels: l1,
+                parent: p1,
+                area: a1,
+            },
+            eroded: &mut e,
+        };
+        let params = TrackerParams::default();
+        let mut tr = StereoTracker::<2, 1, 1>::new(rig, buf, skin, &params).unwrap();
+        let mut pf = PoseFeatures::new(rig.left_height_above_floor_mm, params.arms.ratios);
+        let (mut converged, mut with_features, mut both_hands) = (0, 0, 0);
+        for (left, right) in &frames {
+            let o = tr
+                .push(
+                    &gesticam_core::image::YuyvFrame::packed(left, w, h).unwrap(),
+                    &gesticam_core::image::YuyvFrame::packed(right, w, h).unwrap(),
+                )
+                .unwrap();
+            converged += usize::from(o.pose.is_some_and(|p| p.converged));
+            both_hands += usize::from(o.located.targets.iter().all(|t| t.is_some()));
+            with_features += usize::from(pf.push_tracked(o.camera_pose().as_ref()).is_some());
+        }
+        // the vector exercises every stage: the head and both hands located, the filters
+        // converged, features made
+        assert!(
+            both_hands >= 6,
+            "head and hands located in {both_hands} frames"
+        );
+        assert!(converged >= 6, "converged in {converged} frames");
+        assert!(with_features >= 6, "features in {with_features} frames");
+    }
 
     #[test]
     fn generation_is_deterministic_and_covers_every_group() {

@@ -8,13 +8,14 @@ use super::{Model, NetSet, Nets, prepared_all};
 use crate::recognition::features::{FULL, GESTURES, THESIS};
 use crate::recognition::sequence::Sequence;
 use crate::recognition::train::{
-    Curve, FeatureSet, H1, H2, I_FULL, I_THESIS, Samples, TrainConfig, TrainNet, WINDOW,
+    Curve, FeatureSet, H1, H2, I_CAMERA, I_FULL, I_THESIS, Samples, TrainConfig, TrainNet, WINDOW,
     default_rules, fit_norm, role_name, train_all, windows,
 };
 use anyhow::{Result, anyhow, bail};
 use gesticam_core::gestures::Role;
 use gesticam_core::mlp::Mlp;
 use gesticam_core::mlp::fixed::{MlpQ15, quantize};
+use gesticam_core::pose::CAMERA_FEATURES;
 use std::time::Instant;
 
 /// Splits training subjects into (fit, validation): the highest-numbered
@@ -158,6 +159,10 @@ pub fn fit(fit: &[Sequence], val: &[Sequence], cfg: &TrainConfig, progress: bool
             let (m, n, c) = fit_generic::<FULL, I_FULL>(fit, val, cfg, progress)?;
             (m, Nets::Full(n), c)
         }
+        FeatureSet::Camera => {
+            let (m, n, c) = fit_generic::<CAMERA_FEATURES, I_CAMERA>(fit, val, cfg, progress)?;
+            (m, Nets::Camera(n), c)
+        }
     };
     let mut model = Model {
         manifest,
@@ -184,6 +189,18 @@ pub fn fit(fit: &[Sequence], val: &[Sequence], cfg: &TrainConfig, progress: bool
                 model.curves = c;
                 t
             }
+            FeatureSet::Camera => {
+                let (n, c, t) = refit_generic::<CAMERA_FEATURES, I_CAMERA>(
+                    &all,
+                    m,
+                    &model.curves,
+                    cfg,
+                    progress,
+                )?;
+                model.nets = Nets::Camera(n);
+                model.curves = c;
+                t
+            }
         };
         let m = &mut model.manifest;
         m.train_seconds += secs;
@@ -196,6 +213,11 @@ pub fn fit(fit: &[Sequence], val: &[Sequence], cfg: &TrainConfig, progress: bool
             }
         }
         if let Nets::Thesis(n) = &model.nets {
+            for (e, q) in m.nets.iter_mut().zip(&n.q15) {
+                e.q15_bound = q.bound;
+            }
+        }
+        if let Nets::Camera(n) = &model.nets {
             for (e, q) in m.nets.iter_mut().zip(&n.q15) {
                 e.q15_bound = q.bound;
             }

@@ -19,12 +19,15 @@ pub use manifest::{FORMAT, MAX_NETS, Manifest, NetEntry, VERSION};
 
 use crate::recognition::eval::{Counts, match_events};
 use crate::recognition::features::{FULL, GESTURES, PositionUnit, THESIS};
-use crate::recognition::sequence::Sequence;
-use crate::recognition::train::{Curve, FeatureSet, H1, H2, I_FULL, I_THESIS, WINDOW, project};
+use crate::recognition::sequence::{FeatureKind, Sequence};
+use crate::recognition::train::{
+    Curve, FeatureSet, H1, H2, I_CAMERA, I_FULL, I_THESIS, WINDOW, project,
+};
 use anyhow::{Context, Result, anyhow, bail};
 use gesticam_core::gestures::{DeciderConfig, Recognizer};
 use gesticam_core::mlp::fixed::MlpQ15;
 use gesticam_core::mlp::{Mean, Mlp, Network, blob};
+use gesticam_core::pose::CAMERA_FEATURES;
 use std::borrow::Cow;
 use std::path::Path;
 use std::time::Instant;
@@ -43,6 +46,8 @@ pub enum Nets {
     Thesis(NetSet<I_THESIS>),
     /// All features.
     Full(NetSet<I_FULL>),
+    /// The camera feature set.
+    Camera(NetSet<I_CAMERA>),
 }
 
 /// A model in memory.
@@ -98,7 +103,54 @@ fn run_generic<const F: usize, const I: usize, N: Network<I>>(
     Ok((events, scores))
 }
 
+/// An event of an online run: frame, gesture (0-based), score.
+pub type OnlineEvent = (usize, u8, f32);
+
+/// The online recogniser of [`Model::online`] for `F` features.
+fn online_generic<const F: usize, const I: usize, N: Network<I>, R>(
+    m: &Manifest,
+    nets: &[N],
+    body: impl FnOnce(&mut dyn FnMut(Option<&[f32; FULL]>) -> Option<OnlineEvent>) -> R,
+) -> Result<R> {
+    let roles = m.roles();
+    let means = nets
+        .chunks(m.ensemble.max(1))
+        .map(Mean::new)
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| anyhow!("{e}"))?;
+    let mut r = Recognizer::<F, WINDOW, I, GESTURES, MAX_NETS, Mean<N>>::new(
+        m.norm::<F>()?,
+        m.gate,
+        &means,
+        &roles,
+        m.decider()?,
+    )
+    .map_err(|e| anyhow!("recogniser: {e}"))?;
+    let mut push = |f: Option<&[f32; FULL]>| {
+        let pose = f.map(project::<F>);
+        r.push(pose.as_ref())
+            .event
+            .map(|e| (e.frame as usize, e.gesture, e.score))
+    };
+    Ok(body(&mut push))
+}
+
 impl Model {
+    /// Runs the recogniser online: `body` gets a function that takes one frame's features (in
+    /// the model's feature set and unit; `None` for a frame without a pose) and returns the
+    /// event due at that frame. The f32 networks run.
+    pub fn online<R>(
+        &self,
+        body: impl FnOnce(&mut dyn FnMut(Option<&[f32; FULL]>) -> Option<OnlineEvent>) -> R,
+    ) -> Result<R> {
+        let m = &self.manifest;
+        match &self.nets {
+            Nets::Thesis(n) => online_generic::<THESIS, I_THESIS, _, R>(m, &n.f32, body),
+            Nets::Full(n) => online_generic::<FULL, I_FULL, _, R>(m, &n.f32, body),
+            Nets::Camera(n) => online_generic::<CAMERA_FEATURES, I_CAMERA, _, R>(m, &n.f32, body),
+        }
+    }
+
     /// Runs one sequence frame by frame; `fixed` selects the int16 networks.
     pub fn run(&self, seq: &Sequence, fixed: bool) -> Result<Vec<(usize, u8)>> {
         let d = self.manifest.decider()?;
@@ -138,6 +190,7 @@ impl Model {
         match self.nets {
             Nets::Thesis(_) => FeatureSet::Thesis,
             Nets::Full(_) => FeatureSet::Full,
+            Nets::Camera(_) => FeatureSet::Camera,
         }
     }
 
@@ -155,6 +208,12 @@ impl Model {
             (Nets::Thesis(n), true) => run_generic::<THESIS, I_THESIS, _>(m, &n.q15, seq, d, keep),
             (Nets::Full(n), false) => run_generic::<FULL, I_FULL, _>(m, &n.f32, seq, d, keep),
             (Nets::Full(n), true) => run_generic::<FULL, I_FULL, _>(m, &n.q15, seq, d, keep),
+            (Nets::Camera(n), false) => {
+                run_generic::<CAMERA_FEATURES, I_CAMERA, _>(m, &n.f32, seq, d, keep)
+            }
+            (Nets::Camera(n), true) => {
+                run_generic::<CAMERA_FEATURES, I_CAMERA, _>(m, &n.q15, seq, d, keep)
+            }
         }
     }
 
@@ -219,6 +278,10 @@ impl Model {
                 Mlp::<I_FULL, H1, H2>::BYTES,
                 MlpQ15::<I_FULL, H1, H2>::BYTES,
             ),
+            Nets::Camera(_) => (
+                Mlp::<I_CAMERA, H1, H2>::BYTES,
+                MlpQ15::<I_CAMERA, H1, H2>::BYTES,
+            ),
         }
     }
 
@@ -233,6 +296,10 @@ impl Model {
                     blob::write_q15(&n.q15[k], &mut buf).map(|l| buf[..l].to_vec()),
                 ),
                 Nets::Full(n) => (
+                    blob::write_f32(&n.f32[k], &mut buf).map(|l| buf[..l].to_vec()),
+                    blob::write_q15(&n.q15[k], &mut buf).map(|l| buf[..l].to_vec()),
+                ),
+                Nets::Camera(n) => (
                     blob::write_f32(&n.f32[k], &mut buf).map(|l| buf[..l].to_vec()),
                     blob::write_q15(&n.q15[k], &mut buf).map(|l| buf[..l].to_vec()),
                 ),
@@ -333,6 +400,7 @@ impl Model {
         let nets = match m.features {
             FeatureSet::Thesis => Nets::Thesis(read(dir, &m)?),
             FeatureSet::Full => Nets::Full(read(dir, &m)?),
+            FeatureSet::Camera => Nets::Camera(read(dir, &m)?),
         };
         Ok(Model {
             manifest: m,
@@ -351,9 +419,18 @@ pub(crate) fn prepared(
     features: FeatureSet,
     unit: PositionUnit,
 ) -> Result<Cow<'_, Sequence>> {
-    match features {
-        FeatureSet::Thesis => Ok(Cow::Borrowed(seq)),
-        FeatureSet::Full => seq.in_unit(unit),
+    match (features, seq.kind) {
+        (FeatureSet::Thesis, FeatureKind::Skeleton) => Ok(Cow::Borrowed(seq)),
+        (FeatureSet::Full, _) => seq.in_unit(unit),
+        (FeatureSet::Camera, FeatureKind::Camera) => Ok(Cow::Borrowed(seq)),
+        (FeatureSet::Camera, FeatureKind::Skeleton) => bail!(
+            "{}: holds skeleton features; a camera-feature model reads only what the cameras see (load the recordings with camera features: `--features camera`)",
+            seq.name
+        ),
+        (FeatureSet::Thesis, FeatureKind::Camera) => bail!(
+            "{}: holds camera features; a thesis-feature model reads skeleton features",
+            seq.name
+        ),
     }
 }
 
@@ -363,7 +440,10 @@ pub(crate) fn prepared_all(
     features: FeatureSet,
     unit: PositionUnit,
 ) -> Result<Cow<'_, [Sequence]>> {
-    if features == FeatureSet::Thesis || seqs.iter().all(|s| s.unit == unit) {
+    if seqs
+        .iter()
+        .all(|s| matches!(prepared(s, features, unit), Ok(Cow::Borrowed(_))))
+    {
         return Ok(Cow::Borrowed(seqs));
     }
     seqs.iter()

@@ -35,8 +35,11 @@ pub const MAX_DECISION_FRAMES: u32 = 600;
 pub enum FeatureSet {
     /// The thesis's nine pose parameters.
     Thesis,
-    /// All 42 features (see `features`).
+    /// All 42 skeleton features (see `features`).
     Full,
+    /// The camera feature set (`gesticam_core::pose`): only what the stereo tracker sees —
+    /// head, yaw, the arms' angles, the hands relative to head and shoulders, velocities.
+    Camera,
 }
 
 impl FeatureSet {
@@ -45,6 +48,7 @@ impl FeatureSet {
         match self {
             FeatureSet::Thesis => THESIS,
             FeatureSet::Full => FULL,
+            FeatureSet::Camera => gesticam_core::pose::CAMERA_FEATURES,
         }
     }
 }

@@ -32,6 +32,8 @@ pub const H2: usize = 90;
 pub const I_THESIS: usize = THESIS * WINDOW;
 /// Network input with all features.
 pub const I_FULL: usize = FULL * WINDOW;
+/// Network input with the camera feature set.
+pub const I_CAMERA: usize = gesticam_core::pose::CAMERA_FEATURES * WINDOW;
 
 /// The network roles a configuration trains: one whole-body network per gesture, then the
 /// preparation and retraction networks when [`TrainConfig::phase_networks`] is set.
@@ -158,6 +160,7 @@ mod tests {
                 gesture: 2,
             }],
             unit: PositionUnit::ArmLength,
+            kind: Default::default(),
             body_scale: Vec::new(),
         }
     }

@@ -31,6 +31,11 @@ pub const PRESETS: &[Preset] = &[
         config: TrainConfig::better,
     },
     Preset {
+        name: "camera",
+        summary: "better on the camera feature set: only what the stereo tracker sees (head, yaw, arm angles, hands relative to head and shoulders, velocities)",
+        config: camera,
+    },
+    Preset {
         name: "thesis",
         summary: "the thesis: its nine pose parameters, the motion gate, one network set trained by online backpropagation with momentum on balanced samples",
         config: thesis,
@@ -118,6 +123,14 @@ pub fn thesis() -> TrainConfig {
         label_smoothing: 0.0,
         position_unit: PositionUnit::ShoulderWidth,
         stroke_shift: Vec::new(),
+    }
+}
+
+fn camera() -> TrainConfig {
+    TrainConfig {
+        name: "camera".into(),
+        features: FeatureSet::Camera,
+        ..TrainConfig::default()
     }
 }
 
@@ -274,6 +287,7 @@ mod tests {
             v
         };
         assert_eq!(changed("no-features"), ["features"]);
+        assert_eq!(changed("camera"), ["features"]);
         assert_eq!(changed("with-gate"), ["gate"]);
         assert_eq!(changed("no-phase"), ["phase_networks"]);
         assert_eq!(changed("no-ensemble"), ["ensemble", "negatives"]);

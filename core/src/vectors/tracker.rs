@@ -1,0 +1,241 @@
+//! The `tracker` vector group: the stereo tracker ([`crate::pipeline::tracker`]: both cameras'
+//! front ends, the locator, the coupled yaw/arm filters) over a short stereo sequence, and the
+//! camera features ([`crate::pose`]) of its poses — everything between two cameras' frames and
+//! the recogniser's input. The board configuration of the background model (2 luminance
+//! modes) runs.
+//!
+//! Input (little-endian): `w h` u16 (at most [`MAX_TRACKER_PIXELS`]); the rig as its postcard
+//! blob (`len` u32 + bytes, [`StereoRig::to_postcard`], for `w × h`); the tracker parameters
+//! as postcard (`len` u32 + bytes); the skin model's 1024 `prob_q16` u16; `n` u32; `n` stereo
+//! frames (left then right YUYV).
+//!
+//! Output: a status byte (0, or [`STATUS_RIG`], [`STATUS_PARAMS`], [`STATUS_TRACKER`] — the
+//! tracker refused, or the rig is for another size — and nothing more); then per frame both front ends' counts, the three targets (`present` u8;
+//! hypothesis ids u32 × 2, `located` u8 and position f32 × 3, quality f32), the pose (`present`
+//! u8; yaw, head, shoulders, elbows, wrists, hands, both arms' four angles, weights f32,
+//! `converged` u8) and the features (`present` u8, [`CAMERA_FEATURES`] f32).
+
+use super::{Reader, VectorError, Work, Writer};
+use crate::camera::StereoRig;
+use crate::math::Vec3;
+use crate::pipeline::frontend::{FrontEnd, FrontEndBuffers};
+use crate::pipeline::tracker::{StereoTracker, TrackerBuffers, TrackerOutput, TrackerParams};
+use crate::pose::{CAMERA_FEATURES, PoseFeatures};
+use crate::skin::{BINS, SkinModel};
+
+/// Largest frame of the group, pixels (128x96).
+pub const MAX_TRACKER_PIXELS: usize = 128 * 96;
+/// Most bytes of the encoded tracker parameters.
+pub const MAX_PARAMS_BYTES: usize = 512;
+
+/// Status: the rig blob does not decode.
+pub const STATUS_RIG: u8 = 1;
+/// Status: the parameters do not decode.
+pub const STATUS_PARAMS: u8 = 2;
+/// Status: the tracker refused the rig, the parameters or the frame size.
+pub const STATUS_TRACKER: u8 = 3;
+
+type Board<'a> = StereoTracker<'a, 2, 1, 1>;
+type BoardFrontEnd<'a> = FrontEnd<'a, 2, 1, 1>;
+
+/// Values of each [`Work`] buffer the group needs at `w × h`: (u8, u16, u32).
+pub const fn work_len(width: u16, height: u16) -> (usize, usize, usize) {
+    let (nm, nb, nl, ns) = BoardFrontEnd::lens(width, height);
+    (
+        2 * nb + Board::eroded_len(width, height),
+        2 * (nm + nl + ns),
+        2 * ns,
+    )
+}
+
+/// Encodes a `tracker` vector's input.
+pub fn encode_tracker(
+    w: &mut Writer<'_>,
+    rig: &StereoRig,
+    params: &TrackerParams,
+    skin: &SkinModel,
+    width: u16,
+    height: u16,
+    frames: &[(&[u8], &[u8])],
+) -> Result<(), VectorError> {
+    w.u16(width)?;
+    w.u16(height)?;
+    let mut buf = [0u8; crate::camera::RIG_BLOB_MAX_BYTES];
+    let n = rig
+        .to_postcard(&mut buf)
+        .map_err(|_| VectorError::BadInput)?;
+    w.u32(n as u32)?;
+    w.bytes(&buf[..n])?;
+    let mut pbuf = [0u8; MAX_PARAMS_BYTES];
+    let used = postcard::to_slice(params, &mut pbuf)
+        .map_err(|_| VectorError::OutputFull)?
+        .len();
+    w.u32(used as u32)?;
+    w.bytes(&pbuf[..used])?;
+    skin.prob_q16.iter().try_for_each(|&v| w.u16(v))?;
+    w.u32(frames.len() as u32)?;
+    for (l, r) in frames {
+        w.bytes(l)?;
+        w.bytes(r)?;
+    }
+    Ok(())
+}
+
+fn write_vec(w: &mut Writer<'_>, v: Vec3) -> Result<(), VectorError> {
+    w.f32s(&v.to_array())
+}
+
+fn write_frame(
+    w: &mut Writer<'_>,
+    out: &TrackerOutput,
+    features: Option<&[f32; CAMERA_FEATURES]>,
+) -> Result<(), VectorError> {
+    for s in &out.frontend {
+        w.u32(s.foreground)?;
+        w.u32(s.blobs)?;
+        w.u32(s.hypotheses)?;
+    }
+    for t in &out.located.targets {
+        let Some(t) = t else {
+            w.u8(0)?;
+            continue;
+        };
+        w.u8(1)?;
+        w.u32(t.ids[0])?;
+        w.u32(t.ids[1])?;
+        match t.position_mm {
+            Some(x) => {
+                w.u8(1)?;
+                write_vec(w, x)?;
+            }
+            None => w.u8(0)?,
+        }
+        w.f32(t.quality)?;
+    }
+    match &out.pose {
+        None => w.u8(0)?,
+        Some(p) => {
+            w.u8(1)?;
+            w.f32(p.yaw_rad)?;
+            write_vec(w, p.head_mm)?;
+            for v in p
+                .shoulders_mm
+                .iter()
+                .chain(&p.elbows_mm)
+                .chain(&p.wrists_mm)
+                .chain(&p.hands_mm)
+            {
+                write_vec(w, *v)?;
+            }
+            for a in &p.angles {
+                w.f32s(&a.theta_rad)?;
+            }
+            w.f32s(&p.weight)?;
+            w.u8(u8::from(p.converged))?;
+        }
+    }
+    match features {
+        None => w.u8(0),
+        Some(f) => {
+            w.u8(1)?;
+            w.f32s(f)
+        }
+    }
+}
+
+pub(super) fn compute(
+    r: &mut Reader<'_>,
+    w: &mut Writer<'_>,
+    work: &mut Work<'_>,
+) -> Result<u32, VectorError> {
+    let (width, height) = (r.u16()?, r.u16()?);
+    let n = width as usize * height as usize;
+    if width == 0 || height == 0 || width % 2 != 0 || n > MAX_TRACKER_PIXELS {
+        return Err(VectorError::BadInput);
+    }
+    let rig_len = r.u32()? as usize;
+    let rig = StereoRig::from_postcard(r.bytes(rig_len)?);
+    let params_len = r.u32()? as usize;
+    let params: Result<TrackerParams, _> = postcard::from_bytes(r.bytes(params_len)?);
+    let mut prob_q16 = [0u16; BINS * BINS];
+    for v in prob_q16.iter_mut() {
+        *v = r.u16()?;
+    }
+    let frames = r.u32()?;
+    let frame_len = 2 * n;
+    let status = match (&rig, &params) {
+        (Err(_), _) => STATUS_RIG,
+        (_, Err(_)) => STATUS_PARAMS,
+        _ => 0,
+    };
+    let (Ok(rig), Ok(params)) = (rig, params) else {
+        w.u8(status)?;
+        r.rest();
+        return Ok(0);
+    };
+    let k = rig.left.intrinsics();
+    if (k.width, k.height) != (width, height) {
+        w.u8(STATUS_TRACKER)?;
+        r.rest();
+        return Ok(0);
+    }
+    let (n8, n16, n32) = work_len(width, height);
+    if work.u8s.len() < n8 || work.u16s.len() < n16 || work.u32s.len() < n32 {
+        return Err(VectorError::WorkTooSmall);
+    }
+    let (nm, nb, nl, ns) = BoardFrontEnd::lens(width, height);
+    let (masks_l, rest8) = work.u8s.split_at_mut(nb);
+    let (masks_r, rest8) = rest8.split_at_mut(nb);
+    let eroded = &mut rest8[..Board::eroded_len(width, height)];
+    let (model_l, rest16) = work.u16s.split_at_mut(nm);
+    let (model_r, rest16) = rest16.split_at_mut(nm);
+    let (labels_l, rest16) = rest16.split_at_mut(nl);
+    let (labels_r, rest16) = rest16.split_at_mut(nl);
+    let (parent_l, rest16) = rest16.split_at_mut(ns);
+    let parent_r = &mut rest16[..ns];
+    let (area_l, rest32) = work.u32s.split_at_mut(ns);
+    let area_r = &mut rest32[..ns];
+    let buffers = TrackerBuffers {
+        left: FrontEndBuffers {
+            model: model_l,
+            masks: masks_l,
+            labels: labels_l,
+            parent: parent_l,
+            area: area_l,
+        },
+        right: FrontEndBuffers {
+            model: model_r,
+            masks: masks_r,
+            labels: labels_r,
+            parent: parent_r,
+            area: area_r,
+        },
+        eroded,
+    };
+    let mut tracker = match Board::new(rig, buffers, SkinModel { prob_q16 }, &params) {
+        Ok(t) => t,
+        Err(_) => {
+            w.u8(STATUS_TRACKER)?;
+            r.rest();
+            return Ok(0);
+        }
+    };
+    let mut features = PoseFeatures::new(
+        rig.left_height_above_floor_mm,
+        crate::body::BodyRatios::MEASURED,
+    );
+    w.u8(0)?;
+    let bad = |_| VectorError::BadInput;
+    for _ in 0..frames {
+        let left =
+            crate::image::YuyvFrame::packed(r.bytes(frame_len)?, width, height).map_err(bad)?;
+        let right =
+            crate::image::YuyvFrame::packed(r.bytes(frame_len)?, width, height).map_err(bad)?;
+        let out = tracker
+            .push(&left, &right)
+            .map_err(|_| VectorError::BadInput)?;
+        let f = features.push_tracked(out.camera_pose().as_ref());
+        write_frame(w, &out, f.as_ref())?;
+    }
+    Ok(frames)
+}
