@@ -4,14 +4,18 @@
 //! 1. **prediction** — every centre moves by its last displacement, `C(t) = C(t−1) + ΔC`;
 //! 2. **support** — a pixel `p` of a blob lies inside hypothesis `h` when
 //!    `D(p, h)² = (p − c)ᵀ (s²Σ)⁻¹ (p − c) ≤ 1` (eq. 11–12; `s` = [`TrackParams::ellipse_scale`]
-//!    scales the 1-σ ellipse to the blob's extent, 2 for a uniform ellipse);
+//!    scales the 1-σ ellipse to the blob's extent, 2 for a uniform ellipse); with
+//!    [`TrackParams::support_at_rest`] (the default) also when it lies inside the same ellipse
+//!    at the last centre;
 //! 3. **creation** — a blob none of whose pixels lies inside any ellipse starts a new hypothesis;
 //! 4. **association** — a hypothesis supported by several blobs keeps the blob under its
 //!    predicted centre, else the one it shares most pixels with; one supported by none is lost;
 //! 5. **pixel assignment** — a pixel of a blob goes to every hypothesis of that blob whose ellipse
 //!    contains it, else to the closest (smallest D) of them; each hypothesis is re-estimated from
 //!    its pixels, and its displacement becomes the new velocity;
-//! 6. **removal** — a hypothesis lost for more than [`TrackParams::grace_frames`] frames ends.
+//! 6. **removal** — a hypothesis lost for more than [`TrackParams::grace_frames`] frames ends;
+//!    so does one whose centre has lain inside an older hypothesis's ellipse on the same blob
+//!    for [`TrackParams::merge_after_frames`] frames in a row (the default; 0: never).
 //!
 //! Ids are stable: a hypothesis keeps its id for its whole life; new ids count up from 1.
 //!
@@ -35,6 +39,17 @@ pub struct TrackParams {
     pub grace_frames: u16,
     /// Semi-axes of the support ellipse in standard deviations. Default 2.
     pub ellipse_scale: f32,
+    /// A hypothesis is also supported by the pixels inside its ellipse where it was, not only
+    /// where it is predicted (default true; false: the thesis, the prediction alone). A hand
+    /// that stops after a fast move then keeps its hypothesis, instead of being found by a new,
+    /// young one while the old one coasts on its last velocity.
+    pub support_at_rest: bool,
+    /// A hypothesis whose centre has lain inside an older one's ellipse, both on the same
+    /// blob, for this many frames in a row is merged into the older one (default 10; 0: never,
+    /// the thesis, which keeps both). Without it several hypotheses gather on one face and fill
+    /// the tracker, leaving no room for the hands; two hands crossing share a blob for a few
+    /// frames only, and keep their hypotheses.
+    pub merge_after_frames: u16,
 }
 
 impl Default for TrackParams {
@@ -42,6 +57,8 @@ impl Default for TrackParams {
         TrackParams {
             grace_frames: 5,
             ellipse_scale: 2.0,
+            support_at_rest: true,
+            merge_after_frames: 10,
         }
     }
 }
@@ -62,6 +79,9 @@ pub struct Hypothesis {
     pub age: u32,
     /// Label of the blob it was associated with this frame (0: none).
     pub blob: u16,
+    /// Frames in a row its centre has lain inside an older hypothesis's ellipse on the same
+    /// blob ([`TrackParams::merge_after_frames`]).
+    pub merging: u16,
 }
 
 /// Counts of one update.
@@ -146,18 +166,35 @@ impl<const H: usize> Tracker<H> {
         let mut stats = TrackStats::default();
         // 1. prediction
         let mut pred = [(0.0f32, 0.0f32, (0.0f32, 0.0f32, 0.0f32)); H];
-        for (p, h) in pred.iter_mut().zip(self.hyps.iter()) {
+        let mut rest = [(0.0f32, 0.0f32); H];
+        for ((p, r), h) in pred.iter_mut().zip(rest.iter_mut()).zip(self.hyps.iter()) {
             *p = (
                 h.ellipse.cx + h.velocity[0],
                 h.ellipse.cy + h.velocity[1],
                 inverse_form(&h.ellipse, self.params.ellipse_scale),
             );
+            // without support at rest, the rest ellipse is the predicted one
+            *r = if self.params.support_at_rest {
+                (h.ellipse.cx, h.ellipse.cy)
+            } else {
+                (p.0, p.1)
+            };
         }
         let n_old = self.hyps.len();
-        let d2 = |p: &(f32, f32, (f32, f32, f32)), x: f32, y: f32| {
-            let (dx, dy) = (x - p.0, y - p.1);
+        let form = |p: &(f32, f32, (f32, f32, f32)), cx: f32, cy: f32, x: f32, y: f32| {
+            let (dx, dy) = (x - cx, y - cy);
             let (a, b, c) = p.2;
             a * dx * dx + 2.0 * b * dx * dy + c * dy * dy
+        };
+        // the smaller distance of the predicted and the rest ellipse
+        let d2h = |hi: usize, p: &(f32, f32, (f32, f32, f32)), x: f32, y: f32| {
+            let d = form(p, p.0, p.1, x, y);
+            match rest.get(hi) {
+                Some(&(rx, ry)) if hi < n_old && (rx, ry) != (p.0, p.1) => {
+                    d.min(form(p, rx, ry, x, y))
+                }
+                _ => d,
+            }
         };
         // 2. support counts: support[b][h] = pixels of blob b inside ellipse h; and which blob
         //    lies under each predicted centre
@@ -175,7 +212,7 @@ impl<const H: usize> Tracker<H> {
                 }
                 let (xf, yf) = (x as f32, y as f32);
                 for (hi, p) in pred.iter().enumerate().take(n_old) {
-                    if d2(p, xf, yf) <= 1.0 {
+                    if d2h(hi, p, xf, yf) <= 1.0 {
                         if let Some(s) = support.get_mut(b).and_then(|r| r.get_mut(hi)) {
                             *s += 1;
                         }
@@ -228,6 +265,7 @@ impl<const H: usize> Tracker<H> {
                 unsupported: 0,
                 age: 0,
                 blob: blob.label,
+                merging: 0,
             };
             if self.hyps.push(h).is_err() {
                 stats.not_created += 1;
@@ -263,7 +301,7 @@ impl<const H: usize> Tracker<H> {
                         continue;
                     }
                     let Some(p) = pred.get(hi) else { continue };
-                    let d = d2(p, xf, yf);
+                    let d = d2h(hi, p, xf, yf);
                     if d <= 1.0 {
                         inside_any = true;
                         if let Some(m) = mom.get_mut(hi) {
@@ -300,9 +338,34 @@ impl<const H: usize> Tracker<H> {
                 h.blob = 0;
             }
         }
-        // 6. removal after the grace period
+        // 6. removal after the grace period, and of duplicates
         let grace = self.params.grace_frames;
         let before = self.hyps.len();
+        let after = self.params.merge_after_frames;
+        if after > 0 {
+            let scale = self.params.ellipse_scale;
+            let mut inside = [false; H];
+            for (i, h) in self.hyps.iter().enumerate() {
+                if h.blob == 0 {
+                    continue;
+                }
+                inside[i] = self.hyps.iter().any(|o| {
+                    let (a, b, c) = inverse_form(&o.ellipse, scale);
+                    let (dx, dy) = (h.ellipse.cx - o.ellipse.cx, h.ellipse.cy - o.ellipse.cy);
+                    o.blob == h.blob
+                        && (o.age, u32::MAX - o.id) > (h.age, u32::MAX - h.id)
+                        && a * dx * dx + 2.0 * b * dx * dy + c * dy * dy <= 1.0
+                });
+            }
+            for (h, &inside) in self.hyps.iter_mut().zip(inside.iter()) {
+                h.merging = if inside {
+                    h.merging.saturating_add(1)
+                } else {
+                    0
+                };
+            }
+            self.hyps.retain(|h| h.merging < after);
+        }
         self.hyps.retain(|h| h.unsupported <= grace);
         stats.removed = (before - self.hyps.len()) as u32;
         Ok(stats)
@@ -447,5 +510,67 @@ mod tests {
             "{:?}",
             ids(&tr)
         );
+    }
+
+    #[test]
+    fn a_hand_that_stops_after_a_fast_move_keeps_its_hypothesis() {
+        let run = |support_at_rest: bool| {
+            let p = TrackParams {
+                support_at_rest,
+                ..Default::default()
+            };
+            let mut tr = Tracker::<8>::new(p).unwrap();
+            // a hand accelerating to 8 px per frame (the prediction follows it), then a stop:
+            // the prediction lands 8 px past the disc, outside it
+            for x in [10.0, 12.0, 16.0, 22.0, 30.0] {
+                assert_eq!(
+                    step(&mut tr, &[(x, 20.0, 3.0)]).created,
+                    u32::from(x == 10.0)
+                );
+            }
+            let s = step(&mut tr, &[(30.0, 20.0, 3.0)]);
+            (s.created, ids(&tr))
+        };
+        assert_eq!(run(true), (0, std::vec![(1, 30)]));
+        // the thesis's prediction alone misses the stopped hand: a new hypothesis finds it
+        let (created, thesis) = run(false);
+        assert_eq!(created, 1, "{thesis:?}");
+        assert!(
+            thesis.iter().any(|&(id, x)| id == 2 && x == 30),
+            "{thesis:?}"
+        );
+    }
+
+    #[test]
+    fn a_younger_hypothesis_inside_an_older_one_on_the_same_blob_is_merged() {
+        let run = |merge_after_frames: u16| {
+            let p = TrackParams {
+                merge_after_frames,
+                ..Default::default()
+            };
+            let mut tr = Tracker::<8>::new(p).unwrap();
+            // two blobs close together, then joined into one face-sized blob whose both
+            // hypotheses end up on it, the younger's centre inside the older's ellipse
+            step(&mut tr, &[(36.0, 20.0, 3.0), (44.0, 20.0, 3.0)]);
+            let mut n = std::vec::Vec::new();
+            for _ in 0..16 {
+                step(&mut tr, &[(40.0, 20.0, 8.0)]);
+                n.push(tr.hypotheses().len());
+            }
+            (n, ids(&tr))
+        };
+        // merged after 10 frames inside, not before
+        let (n, merged) = run(10);
+        assert_eq!(merged, std::vec![(1, 40)]);
+        let first_one = n.iter().position(|&k| k == 1).unwrap();
+        assert!((9..=11).contains(&first_one), "{n:?}");
+        let (_, thesis) = run(0);
+        assert_eq!(thesis.len(), 2, "the thesis keeps both: {thesis:?}");
+        // blobs apart keep their own hypotheses either way
+        let mut tr = Tracker::<8>::new(TrackParams::default()).unwrap();
+        for _ in 0..3 {
+            step(&mut tr, &[(20.0, 20.0, 4.0), (60.0, 20.0, 4.0)]);
+        }
+        assert_eq!(ids(&tr), [(1, 20), (2, 60)]);
     }
 }

@@ -58,7 +58,7 @@ pub enum Method {
 pub struct LocateParams {
     /// How targets are put in space (stereo).
     pub method: Method,
-    /// t_h: frames a hypothesis must have lived to count (3).
+    /// t_h: frames a hypothesis must have lived to count (1).
     pub min_age: u32,
     /// Hypotheses (of age t_h) each camera needs before the head is assigned (2).
     pub min_hypotheses: u32,
@@ -95,8 +95,10 @@ pub struct LocateParams {
     pub head_offset_mm: f32,
     /// How far behind its skin's centroid a hand's centre lies, mm (20).
     pub hand_offset_mm: f32,
-    /// A skin object nearer the head than this is taken for part of the head (hair splits a
-    /// face's skin), not for a hand, mm (200).
+    /// A skin object nearer the head than this across the head's ray (beside it as the left
+    /// camera sees it, whatever its depth) is taken for part of the head, not for a hand, mm
+    /// (200): eyes, hair and shadows split a face's skin into small blobs whose depths are far
+    /// noisier than their directions.
     pub min_hand_head_mm: f32,
     /// The right hand this far to the left of the left hand (along the body's left) swaps the
     /// two, mm (150).
@@ -113,7 +115,7 @@ impl Default for LocateParams {
     fn default() -> Self {
         LocateParams {
             method: Method::Stereo,
-            min_age: 3,
+            min_age: 1,
             min_hypotheses: 2,
             max_ray_gap_mm: 60.0,
             min_depth_mm: 600.0,
@@ -368,6 +370,15 @@ fn refine_match(
     rig.triangulate(pl, pr).ok().map(|(x, _)| x)
 }
 
+/// How far `x` lies from the left camera's ray through `head`, mm.
+fn beside(rig: &StereoRig, head: Vec3, x: Vec3) -> f32 {
+    let d = x.sub(head);
+    match head.sub(rig.left.centre_mm()).normalized() {
+        Some(u) => d.sub(u.scale(d.dot(u))).norm(),
+        None => d.norm(),
+    }
+}
+
 /// Whether a world point lies in the room volume.
 fn in_room(rig: &StereoRig, p: &LocateParams, x: Vec3) -> bool {
     let floor = rig.left_height_above_floor_mm;
@@ -496,7 +507,7 @@ impl Locator {
         }
         let head_now = chosen[0].and_then(|k| objects.get(k)).map(|o| o.2);
         // objects this near the head are more of the head (hair, an ear), not a hand
-        let hand_like = |x: Vec3| head_now.is_none_or(|h| x.sub(h).norm() >= p.min_hand_head_mm);
+        let hand_like = |x: Vec3| head_now.is_none_or(|h| beside(rig, h, x) >= p.min_hand_head_mm);
         // the hands by nearness to their last places, the two together (the pairing with the
         // smaller total distance, so crossing hands do not swap)
         let free: heapless::Vec<usize, 8> = (0..objects.len())
@@ -565,7 +576,7 @@ impl Locator {
                 }
                 let x = objects[k].2;
                 let d = x.sub(h).norm();
-                if d > 1500.0 || d < p.min_hand_head_mm {
+                if d > 1500.0 || beside(rig, h, x) < p.min_hand_head_mm {
                     continue;
                 }
                 let side = if x.sub(h).dot(left_dir) >= 0.0 { 1 } else { 2 };
@@ -585,7 +596,7 @@ impl Locator {
         // `swap_margin_mm` are swapped
         if let Some(h) = chosen[0].and_then(|k| objects.get(k)).map(|o| o.2) {
             for c in chosen.iter_mut().skip(1) {
-                if c.is_some_and(|k| objects[k].2.sub(h).norm() < p.min_hand_head_mm) {
+                if c.is_some_and(|k| beside(rig, h, objects[k].2) < p.min_hand_head_mm) {
                     *c = None;
                 }
             }
@@ -855,6 +866,7 @@ mod tests {
             unsupported: 0,
             age: 10,
             blob: 1,
+            merging: 0,
         }
     }
 
@@ -992,7 +1004,7 @@ mod tests {
             Located::default()
         );
         for h in &mut l {
-            h.age = 1;
+            h.age = LocateParams::default().min_age - 1;
         }
         assert_eq!(
             loc.update(&rig, &l, &r, None, 0.0, &mut rng),

@@ -53,6 +53,34 @@ enum Action {
         #[arg(long, default_value = "python3")]
         python: String,
     },
+    /// The whole pipeline per stereo frame, stage by stage, beside OpenCV MOG2 alone on the
+    /// same two frames (pip opencv-python-headless), one thread each.
+    Pipeline {
+        /// A folder `gesticam synth` wrote (its first sequences' frames are timed).
+        #[arg(long)]
+        scenes: PathBuf,
+        /// A camera-feature model whose features and networks are timed too.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Stereo frames to time, at least 1.
+        #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(1..))]
+        frames: u32,
+        /// Runs per side, 1 to 100 (the fastest counts).
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
+        repeat: u32,
+        /// A TOML of tracker parameters.
+        #[arg(long)]
+        tracker_config: Option<PathBuf>,
+        /// The skin table the skin model is trained on (default: the shared data's).
+        #[arg(long)]
+        skin_table: Option<PathBuf>,
+        /// Python with cv2 and numpy.
+        #[arg(long, default_value = "python3")]
+        python: String,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// gesticam's background update beside OpenCV MOG2 (pip opencv-python-headless), one thread.
     Background {
         /// Folder of input frames (CDnet layout).
@@ -101,6 +129,69 @@ pub fn handle(a: &Args) -> Result<()> {
                 "OpenCV {ver} connectedComponentsWithStats: {cv_ns:.2} ns/pixel ({cv_comps} components)"
             );
             println!("ratio OpenCV/gesticam: {:.2}", cv_ns / ns);
+            Ok(())
+        }
+        Action::Pipeline {
+            scenes,
+            model,
+            frames,
+            repeat,
+            tracker_config,
+            skin_table,
+            python,
+            json,
+        } => {
+            let scene = crate::tracker::scenes::Scene::open(scenes)?;
+            let params = crate::track_cmd::load_tracker_params(tracker_config.as_deref())?;
+            let table = skin_table
+                .clone()
+                .unwrap_or_else(crate::track_cmd::default_skin_table);
+            let sm = crate::frontend::skin::train(&crate::frontend::skin::load_table(&table)?);
+            let model = match model {
+                Some(p) => Some(crate::run_cmd::camera_model(p)?),
+                None => None,
+            };
+            let r = crate::tracker::bench::pipeline(
+                &scene,
+                *frames as usize,
+                *repeat as usize,
+                &sm,
+                &params,
+                model.as_ref(),
+                python,
+            )?;
+            if *json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                println!(
+                    "{} stereo {}x{} frames, one thread, fastest of {repeat} runs, ms per stereo frame:",
+                    r.frames, r.width, r.height
+                );
+                println!(
+                    "  front ends (both cameras)          {:>7.3}",
+                    r.frontends_ms
+                );
+                println!(
+                    "  stereo tracker (front ends, locator, arm filters) {:>7.3}",
+                    r.tracker_ms
+                );
+                if model.is_some() {
+                    println!(
+                        "  camera features + gesture networks {:>7.3}",
+                        r.recognition_ms
+                    );
+                }
+                println!(
+                    "  whole pipeline                     {:>7.3}",
+                    r.pipeline_ms
+                );
+                println!(
+                    "  OpenCV {} MOG2 alone, both cameras {:>7.3}  ({:.2}x the whole pipeline)",
+                    r.opencv,
+                    r.opencv_mog2_ms,
+                    r.opencv_mog2_ms / r.pipeline_ms
+                );
+            }
             Ok(())
         }
         Action::Background {

@@ -1,16 +1,16 @@
 //! `gesticam run`: the whole pipeline on a stereo pair of streams — front ends, head and hands
 //! in space, the arm filters, the camera feature set, the gesture networks — printing each
-//! gesture event as it is decided.
+//! gesture event as it is decided. The frames run through the core's
+//! `pipeline::gestures::GesturePipeline`, what a board runs.
 
 use crate::recognition::features::{GESTURE_NAMES, gesture_name};
 use crate::recognition::model::Model;
 use crate::recognition::train::FeatureSet;
 use crate::track_cmd::{default_skin_table, load_tracker_params};
-use crate::tracker::eval::{draw_pose, run_stream};
-use crate::tracker::recognize::TrackedFeatures;
+use crate::tracker::eval::{draw_pose, packed, with_tracker};
 use crate::tracker::scenes::open_pair;
-use anyhow::{Context, Result, bail};
-use gesticam_core::pipeline::tracker::TrackerOutput;
+use anyhow::{Context, Result, anyhow, bail};
+use gesticam_core::pipeline::gestures::GesturePipeline;
 use serde::Serialize;
 use std::io::Write;
 use std::path::PathBuf;
@@ -58,16 +58,22 @@ struct EventLine<'a> {
     score: f32,
 }
 
-/// Runs `gesticam run`.
-pub fn handle(a: &Args) -> Result<()> {
-    let model = Model::load(&a.model)?;
+/// Loads a model and refuses one of another feature set than the camera's.
+pub fn camera_model(path: &std::path::Path) -> Result<Model> {
+    let model = Model::load(path)?;
     if model.manifest.features != FeatureSet::Camera {
         bail!(
             "{}: the model reads {:?} features, which no camera gives; train it with --features camera",
-            a.model.display(),
+            path.display(),
             model.manifest.features
         );
     }
+    Ok(model)
+}
+
+/// Runs `gesticam run`.
+pub fn handle(a: &Args) -> Result<()> {
+    let model = camera_model(&a.model)?;
     let rig = crate::synth::load_rig(&a.rig)?;
     let (mut l, mut r) = open_pair(&a.left, &a.right, &rig)?;
     let params = load_tracker_params(a.tracker_config.as_deref())?;
@@ -87,24 +93,34 @@ pub fn handle(a: &Args) -> Result<()> {
         bar.set_style(st);
     }
     let (w, h) = l.size();
-    let mut tf = TrackedFeatures::new(&rig, params.arms.ratios);
     let mut count = 0usize;
     let mut decided: Vec<(usize, u8)> = Vec::new();
-    let (frames, secs) = model.online(|push| -> Result<(usize, f64)> {
-        run_stream::<2, 1, 1>(
-            &rig,
-            &mut l,
-            &mut r,
-            &sm,
-            &params,
-            |t, frame, tr, o: &TrackerOutput| {
+    // the core's whole pipeline: tracker, camera features, recogniser
+    let (frames, secs) = model.with_camera_recognizer(|rec| {
+        with_tracker::<2, 1, 1, _>(&rig, (w, h), &sm, &params, |tracker| {
+            let mut p = GesturePipeline::new(tracker, rec);
+            let (mut fa, mut fb) = (Vec::new(), Vec::new());
+            let (mut t, mut secs) = (0usize, 0.0f64);
+            while l.next_into(&mut fa)? {
+                if !r.next_into(&mut fb)? {
+                    bail!(
+                        "{} ends at frame {t} but {} goes on: the streams must be of one length",
+                        a.right.display(),
+                        a.left.display()
+                    );
+                }
+                let t0 = std::time::Instant::now();
+                let o = p
+                    .push(&packed(&fa, (w, h), t)?, &packed(&fb, (w, h), t)?)
+                    .map_err(|e| anyhow!("frame {t}: {e}"))?;
+                secs += t0.elapsed().as_secs_f64();
                 bar.set_position(t as u64);
-                let f = tf.push(o);
-                if let Some((_, g, score)) = push(f.as_ref()) {
+                if let Some(e) = o.recognition.event {
+                    let (g, score) = (e.gesture, e.score);
                     count += 1;
-                    decided.push((t, g));
+                    decided.push((e.frame as usize, g));
                     let line = EventLine {
-                        frame: t,
+                        frame: e.frame as usize,
                         gesture: gesture_name(g),
                         name: GESTURE_NAMES.get(usize::from(g)).copied().unwrap_or("?"),
                         hand: "body",
@@ -112,30 +128,38 @@ pub fn handle(a: &Args) -> Result<()> {
                     };
                     bar.suspend(|| {
                         println!(
-                            "frame {t:>6}  {:<4} {:<20} hand {}  score {score:.2}",
-                            line.gesture, line.name, line.hand
+                            "frame {:>6}  {:<20} hand {:<5} score {score:.2}",
+                            line.frame, line.name, line.hand
                         )
                     });
-                    if let Some(e) = events.as_mut() {
-                        serde_json::to_writer(&mut *e, &line)?;
-                        e.write_all(b"\n")?;
+                    if let Some(ev) = events.as_mut() {
+                        serde_json::to_writer(&mut *ev, &line)?;
+                        ev.write_all(b"\n")?;
                     }
                 }
                 if let Some(d) = a.draw.as_ref().filter(|_| t.is_multiple_of(5)) {
-                    let p = d.join(format!("frame{t:06}.png"));
+                    let path = d.join(format!("frame{t:06}.png"));
                     draw_pose(
-                        frame,
+                        &fa,
                         (w as usize, h as usize),
                         &rig,
-                        o,
-                        tr.front_ends().0.hypotheses(),
+                        &o.tracker,
+                        p.tracker().front_ends().0.hypotheses(),
                     )
-                    .save(&p)
-                    .with_context(|| format!("cannot write {}", p.display()))?;
+                    .save(&path)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
                 }
-                Ok(())
-            },
-        )
+                t += 1;
+            }
+            if r.next_into(&mut fb)? {
+                bail!(
+                    "{} ends at frame {t} but {} goes on: the streams must be of one length",
+                    a.left.display(),
+                    a.right.display()
+                );
+            }
+            Ok((t, secs))
+        })
     })??;
     bar.finish_and_clear();
     if let Some(e) = events.as_mut() {

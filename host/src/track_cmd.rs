@@ -261,7 +261,9 @@ pub fn handle(a: &Args) -> Result<()> {
                     r.yaw_median_deg
                 );
                 println!(
-                    "located hands (before the arm filters): median {:.0} mm, {:.0} mm of it in depth (bias {:+.0}) and {:.0} mm across the ray",
+                    "located hands (before the arm filters): {:.1} % found within {:.0} mm; median {:.0} mm, {:.0} mm of it in depth (bias {:+.0}) and {:.0} mm across the ray",
+                    100.0 * r.hands_found,
+                    crate::tracker::eval::FOUND_MM,
                     r.hand_located_median_mm,
                     r.hand_depth_median_mm,
                     r.hand_depth_bias_mm,

@@ -216,6 +216,11 @@ impl<'a, const K: usize, const C: usize, const L: usize> StereoTracker<'a, K, C,
         })
     }
 
+    /// The parameters.
+    pub fn params(&self) -> &TrackerParams {
+        &self.p
+    }
+
     /// The rig.
     pub fn rig(&self) -> &StereoRig {
         &self.rig

@@ -36,9 +36,9 @@ pub mod tracker;
 
 /// Magic bytes of a vector file.
 pub const MAGIC: [u8; 4] = *b"GCVT";
-/// Format version of the vector file (3: a CRC-32 in the header, the gate without staggered
-/// copies; see CHANGELOG.md).
-pub const VERSION: u16 = 3;
+/// Format version of the vector file (4: the front end's input carries the tracker's
+/// `support_at_rest` and `merge_after_frames`; see CHANGELOG.md).
+pub const VERSION: u16 = 4;
 /// Header size in bytes.
 pub const HEADER_LEN: usize = 20;
 /// Record header size in bytes.
@@ -312,6 +312,15 @@ impl<'a> Reader<'a> {
     /// A `u8`.
     pub fn u8(&mut self) -> Result<u8, VectorError> {
         Ok(self.array::<1>()?[0])
+    }
+
+    /// A flag stored as one byte, 0 or 1 ([`VectorError::BadInput`] otherwise).
+    pub fn bool(&mut self) -> Result<bool, VectorError> {
+        match self.u8()? {
+            0 => Ok(false),
+            1 => Ok(true),
+            _ => Err(VectorError::BadInput),
+        }
     }
     /// A `u16`.
     pub fn u16(&mut self) -> Result<u16, VectorError> {

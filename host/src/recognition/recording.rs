@@ -5,7 +5,7 @@
 //! gesticam-recording 1
 //! subject 11
 //! features 9              # 9 (the thesis's pose parameters) or 42 (all, see features.rs), or
-//!                         # 32: the camera feature set (gesticam_core::pose)
+//!                         # 40: the camera feature set (gesticam_core::pose)
 //! unit arm-length         # optional: the unit of the position features, shoulder-width (the
 //!                         # default, what files without the line hold), arm-length or
 //!                         # body-lengths (see features::PositionUnit)
@@ -271,6 +271,10 @@ mod tests {
             Path::new("x.gcrec"),
         )
         .unwrap_err();
-        assert!(e.to_string().contains("G1..G12"), "{e}");
+        assert!(
+            e.to_string().starts_with("x.gcrec:5:")
+                && e.to_string().contains("\"G13\" is not one of G1,"),
+            "{e}"
+        );
     }
 }

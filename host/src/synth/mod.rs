@@ -6,7 +6,7 @@
 //! skin rows of a UCI-format table (real skin); the person stands where the Kinect saw them
 //! with the rig's left camera at the Kinect ([`placement`]); the background is a generated room
 //! or real frames on a backdrop ([`room`]); every pixel is ray-cast through the core camera
-//! model, distortion included ([`render`]); and each sequence becomes two Y4M videos, a truth
+//! model, distortion included ([`mod@render`]); and each sequence becomes two Y4M videos, a truth
 //! file and a tagged recording ([`output`]). All randomness comes from the scene's seed.
 //!
 //! Per sequence `NAME` in the output folder: `NAME.left.y4m`, `NAME.right.y4m`,

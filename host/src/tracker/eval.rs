@@ -97,7 +97,13 @@ pub struct TrackReport {
     pub hand_across_median_mm: f64,
     /// The median of the depth part's sign-kept value (positive: located behind the truth), mm.
     pub hand_depth_bias_mm: f64,
+    /// Fraction of the scored frames' hands (two per frame) that the locator put within
+    /// [`FOUND_MM`] of that hand's truth: the located median alone hides the hands not found.
+    pub hands_found: f64,
 }
+
+/// A located hand this close to its truth counts as found ([`TrackReport::hands_found`]), mm.
+pub const FOUND_MM: f32 = 200.0;
 
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
@@ -126,6 +132,7 @@ struct Errors {
     hand_depth: Vec<f64>,
     hand_across: Vec<f64>,
     hand_bias: Vec<f64>,
+    hands_found: usize,
     converge: Vec<f64>,
     reacquire: Vec<f64>,
     frames: usize,
@@ -147,6 +154,39 @@ pub fn run_stream<const K: usize, const C: usize, const L: usize>(
     mut each: impl FnMut(usize, &[u8], &StereoTracker<'_, K, C, L>, &TrackerOutput) -> Result<()>,
 ) -> Result<(usize, f64)> {
     let (w, h) = left.size();
+    with_tracker::<K, C, L, _>(rig, (w, h), skin, params, |mut tr| {
+        let tr = &mut tr;
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let (mut t, mut seconds) = (0usize, 0.0);
+        while left.next_into(&mut a)? {
+            if !right.next_into(&mut b)? {
+                anyhow::bail!(
+                    "the right stream ends at frame {t} but the left goes on: the streams must be of one length"
+                );
+            }
+            let t0 = std::time::Instant::now();
+            let out = push_pair(tr, &a, &b, (w, h), t)?;
+            seconds += t0.elapsed().as_secs_f64();
+            each(t, &a, tr, &out)?;
+            t += 1;
+        }
+        if right.next_into(&mut b)? {
+            anyhow::bail!(
+                "the left stream ends at frame {t} but the right goes on: the streams must be of one length"
+            );
+        }
+        Ok((t, seconds))
+    })
+}
+
+/// A fresh tracker for `rig` on frame-sized buffers of its own (`w × h`), given to `body`.
+pub fn with_tracker<const K: usize, const C: usize, const L: usize, R>(
+    rig: &StereoRig,
+    (w, h): (u16, u16),
+    skin: &SkinModel,
+    params: &TrackerParams,
+    body: impl FnOnce(StereoTracker<'_, K, C, L>) -> Result<R>,
+) -> Result<R> {
     let (mut bl, mut br) = (
         OwnedBuffers::new::<K, C, L>(w, h),
         OwnedBuffers::new::<K, C, L>(w, h),
@@ -157,33 +197,47 @@ pub fn run_stream<const K: usize, const C: usize, const L: usize>(
         right: br.lend(),
         eroded: &mut eroded,
     };
-    let mut tr = StereoTracker::<K, C, L>::new(*rig, buf, skin.clone(), params)
+    let tr = StereoTracker::<K, C, L>::new(*rig, buf, skin.clone(), params)
         .map_err(|e| anyhow!("tracker: {e}"))?;
-    let (mut a, mut b) = (Vec::new(), Vec::new());
-    let (mut t, mut seconds) = (0usize, 0.0);
-    while left.next_into(&mut a)? {
-        if !right.next_into(&mut b)? {
-            anyhow::bail!(
-                "the right stream ends at frame {t} but the left goes on: the streams must be of one length"
-            );
+    body(tr)
+}
+
+fn push_pair<const K: usize, const C: usize, const L: usize>(
+    tr: &mut StereoTracker<'_, K, C, L>,
+    a: &[u8],
+    b: &[u8],
+    (w, h): (u16, u16),
+    t: usize,
+) -> Result<TrackerOutput> {
+    tr.push(&packed(a, (w, h), t)?, &packed(b, (w, h), t)?)
+        .map_err(|e| anyhow!("frame {t}: {e}"))
+}
+
+/// Frame `t`'s packed YUYV bytes as a frame of `w × h` (an error names the frame).
+pub fn packed(d: &[u8], (w, h): (u16, u16), t: usize) -> Result<YuyvFrame<'_>> {
+    YuyvFrame::packed(d, w, h).map_err(|e| anyhow!("frame {t}: {e}"))
+}
+
+/// The tracker on stereo frames held in memory (YUYV, the rig's image size): `each` gets every
+/// output; returns the seconds spent in the tracker alone.
+pub fn run_stream_frames<const K: usize, const C: usize, const L: usize>(
+    rig: &StereoRig,
+    pairs: &[(Vec<u8>, Vec<u8>)],
+    skin: &SkinModel,
+    params: &TrackerParams,
+    mut each: impl FnMut(&TrackerOutput),
+) -> Result<f64> {
+    let k = rig.left.intrinsics();
+    with_tracker::<K, C, L, _>(rig, (k.width, k.height), skin, params, |mut tr| {
+        let mut seconds = 0.0;
+        for (t, (a, b)) in pairs.iter().enumerate() {
+            let t0 = std::time::Instant::now();
+            let out = push_pair(&mut tr, a, b, (k.width, k.height), t)?;
+            seconds += t0.elapsed().as_secs_f64();
+            each(&out);
         }
-        let t0 = std::time::Instant::now();
-        let out = tr
-            .push(
-                &YuyvFrame::packed(&a, w, h).map_err(|e| anyhow!("frame {t}: {e}"))?,
-                &YuyvFrame::packed(&b, w, h).map_err(|e| anyhow!("frame {t}: {e}"))?,
-            )
-            .map_err(|e| anyhow!("frame {t}: {e}"))?;
-        seconds += t0.elapsed().as_secs_f64();
-        each(t, &a, &tr, &out)?;
-        t += 1;
-    }
-    if right.next_into(&mut b)? {
-        anyhow::bail!(
-            "the left stream ends at frame {t} but the right goes on: the streams must be of one length"
-        );
-    }
-    Ok((t, seconds))
+        Ok(seconds)
+    })
 }
 
 fn score_sequence<const K: usize, const C: usize, const L: usize>(
@@ -252,6 +306,9 @@ fn score_sequence<const K: usize, const C: usize, const L: usize>(
                         .unwrap_or(Vec3::new(0.0, 0.0, 1.0));
                     let along = d.dot(ray);
                     e.hand.push(f64::from(d.norm()));
+                    if d.norm() <= FOUND_MM {
+                        e.hands_found += 1;
+                    }
                     e.hand_depth.push(f64::from(along.abs()));
                     e.hand_bias.push(f64::from(along));
                     e.hand_across
@@ -314,6 +371,7 @@ pub fn eval(
         hand_depth_median_mm: median(&mut e.hand_depth),
         hand_across_median_mm: median(&mut e.hand_across),
         hand_depth_bias_mm: median(&mut e.hand_bias),
+        hands_found: e.hands_found as f64 / (2 * e.head.len()).max(1) as f64,
     })
 }
 

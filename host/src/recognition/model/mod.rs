@@ -106,6 +106,13 @@ fn run_generic<const F: usize, const I: usize, N: Network<I>>(
 /// An event of an online run: frame, gesture (0-based), score.
 pub type OnlineEvent = (usize, u8, f32);
 
+/// A camera-feature model's f32 network.
+pub type CameraNet = Mlp<I_CAMERA, H1, H2>;
+
+/// The core recogniser of a camera-feature model, its ensembles averaged.
+pub type CameraRecognizer<'a> =
+    Recognizer<'a, CAMERA_FEATURES, WINDOW, I_CAMERA, GESTURES, MAX_NETS, Mean<'a, CameraNet>>;
+
 /// The online recogniser of [`Model::online`] for `F` features.
 fn online_generic<const F: usize, const I: usize, N: Network<I>, R>(
     m: &Manifest,
@@ -149,6 +156,38 @@ impl Model {
             Nets::Full(n) => online_generic::<FULL, I_FULL, _, R>(m, &n.f32, body),
             Nets::Camera(n) => online_generic::<CAMERA_FEATURES, I_CAMERA, _, R>(m, &n.f32, body),
         }
+    }
+
+    /// The core recogniser of a camera-feature model (f32 networks), lent to `body`: what
+    /// `gesticam_core::pipeline::gestures::GesturePipeline` takes. Refuses a model of another
+    /// feature set.
+    pub fn with_camera_recognizer<R>(
+        &self,
+        body: impl for<'a> FnOnce(CameraRecognizer<'a>) -> R,
+    ) -> Result<R> {
+        let Nets::Camera(n) = &self.nets else {
+            bail!(
+                "the model reads {:?} features, which no camera gives; train it with --features camera",
+                self.manifest.features
+            );
+        };
+        let m = &self.manifest;
+        let roles = m.roles();
+        let means = n
+            .f32
+            .chunks(m.ensemble.max(1))
+            .map(Mean::new)
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| anyhow!("{e}"))?;
+        let r = CameraRecognizer::new(
+            m.norm::<CAMERA_FEATURES>()?,
+            m.gate,
+            &means,
+            &roles,
+            m.decider()?,
+        )
+        .map_err(|e| anyhow!("recogniser: {e}"))?;
+        Ok(body(r))
     }
 
     /// Runs one sequence frame by frame; `fixed` selects the int16 networks.
