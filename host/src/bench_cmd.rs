@@ -167,28 +167,22 @@ pub fn handle(a: &Args) -> Result<()> {
                     "{} stereo {}x{} frames, one thread, fastest of {repeat} runs, ms per stereo frame:",
                     r.frames, r.width, r.height
                 );
-                println!(
-                    "  front ends (both cameras)          {:>7.3}",
-                    r.frontends_ms
-                );
-                println!(
-                    "  stereo tracker (front ends, locator, arm filters) {:>7.3}",
-                    r.tracker_ms
+                let row = |what: &str, ms: f64| println!("  {what:<52} {ms:>7.3}");
+                row("front ends alone (both cameras)", r.frontends_ms);
+                row(
+                    "stereo tracker (front ends, locator, arm filters)",
+                    r.tracker_ms,
                 );
                 if model.is_some() {
-                    println!(
-                        "  camera features + gesture networks {:>7.3}",
-                        r.recognition_ms
-                    );
+                    row("camera features + gesture networks", r.recognition_ms);
                 }
-                println!(
-                    "  whole pipeline                     {:>7.3}",
-                    r.pipeline_ms
+                row("whole pipeline", r.pipeline_ms);
+                row(
+                    &format!("OpenCV {} MOG2 alone (both cameras)", r.opencv),
+                    r.opencv_mog2_ms,
                 );
                 println!(
-                    "  OpenCV {} MOG2 alone, both cameras {:>7.3}  ({:.2}x the whole pipeline)",
-                    r.opencv,
-                    r.opencv_mog2_ms,
+                    "  MOG2 alone takes {:.2}x the whole pipeline's time",
                     r.opencv_mog2_ms / r.pipeline_ms
                 );
             }

@@ -675,3 +675,23 @@ fn cv_pools_the_folds_and_reports_their_counts() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_stereo_pipeline_refuses_a_model_of_skeleton_features() {
+    let (m, _) = synthetic_model();
+    let e = m.with_camera_recognizer(|_| ()).err().unwrap().to_string();
+    assert!(
+        e.contains("which no camera gives") && e.contains("--features camera"),
+        "{e}"
+    );
+    let dir = tmp("skeleton-for-run");
+    m.save(&dir).unwrap();
+    let e = format!(
+        "{:#}",
+        gesticam_host::run_cmd::camera_model(&dir).err().unwrap()
+    );
+    assert!(
+        e.starts_with(&dir.display().to_string()) && e.contains("which no camera gives"),
+        "{e}"
+    );
+}
