@@ -5,7 +5,7 @@ use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m::peripheral::{SCB, SYST, syst::SystClkSource};
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::hprintln;
-use gesticam_core::vectors::recog::{BoardNet, BoardNetQ, MAX_NETWORKS};
+use gesticam_core::vectors::recog::{BoardNet, BoardNetQ, CameraNet, MAX_NETS, MAX_NETWORKS};
 use gesticam_core::vectors::{WORK_U8, WORK_U16, WORK_U32, Work};
 use gesticam_firmware_sim::{ClockUnit, EXIT_FAULT, EXIT_PANIC, run};
 
@@ -81,14 +81,24 @@ fn main() -> ! {
     let len = unsafe { core::ptr::read_volatile(VECTORS_LEN_ADDR as *const u32) } as usize;
     let bytes =
         unsafe { core::slice::from_raw_parts(VECTORS_ADDR as *const u8, len.min(VECTORS_MAX)) };
-    let (Some(scratch), Some(w8), Some(w16), Some(w32), Some(nets), Some(nets_q)) = (
+    let (
+        Some(scratch),
+        Some(w8),
+        Some(w16),
+        Some(w32),
+        Some(nets),
+        Some(nets_q),
+        Some(camera_nets),
+    ) = (
         cortex_m::singleton!(: [u8; SCRATCH] = [0; SCRATCH]),
         cortex_m::singleton!(: [u8; WORK_U8] = [0; WORK_U8]),
         cortex_m::singleton!(: [u16; WORK_U16] = [0; WORK_U16]),
         cortex_m::singleton!(: [u32; WORK_U32] = [0; WORK_U32]),
         cortex_m::singleton!(: [BoardNet; MAX_NETWORKS] = [const { BoardNet::ZERO }; MAX_NETWORKS]),
         cortex_m::singleton!(: [BoardNetQ; MAX_NETWORKS] = [const { BoardNetQ::ZERO }; MAX_NETWORKS]),
-    ) else {
+        cortex_m::singleton!(: [CameraNet; MAX_NETS] = [const { CameraNet::ZERO }; MAX_NETS]),
+    )
+    else {
         exit(EXIT_PANIC)
     };
     let mut work = Work {
@@ -97,6 +107,7 @@ fn main() -> ! {
         u32s: w32,
         nets,
         nets_q,
+        camera_nets,
     };
     let code = run(
         bytes,

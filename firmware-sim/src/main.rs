@@ -37,12 +37,17 @@ fn main() {
         gesticam_core::vectors::recog::BoardNetQ::ZERO;
         gesticam_core::vectors::recog::MAX_NETWORKS
     ];
+    let mut camera_nets = vec![
+        gesticam_core::vectors::recog::CameraNet::ZERO;
+        gesticam_core::vectors::recog::MAX_NETS
+    ];
     let mut work = gesticam_core::vectors::Work {
         u8s: &mut a,
         u16s: &mut b,
         u32s: &mut c,
         nets: &mut nets,
         nets_q: &mut nets_q,
+        camera_nets: &mut camera_nets,
     };
     let t0 = std::time::Instant::now();
     let code = run(

@@ -31,13 +31,14 @@ pub mod camera;
 pub mod frontend;
 pub mod kinematics;
 pub mod particles;
+pub mod pipeline;
 pub mod recog;
 pub mod tracker;
 
 /// Magic bytes of a vector file.
 pub const MAGIC: [u8; 4] = *b"GCVT";
 /// Format version of the vector file (4: the front end's input carries the tracker's
-/// `support_at_rest` and `merge_after_frames`; see CHANGELOG.md).
+/// `support_at_rest` and `merge_after_frames`, and the `pipeline` group; see CHANGELOG.md).
 pub const VERSION: u16 = 4;
 /// Header size in bytes.
 pub const HEADER_LEN: usize = 20;
@@ -138,11 +139,14 @@ pub enum Group {
     MlpInt16 = 21,
     /// The whole gesture recogniser (gate, window, networks, decisions) over a pose sequence.
     Gestures = 22,
+    /// The whole pipeline: stereo frames through the tracker, the camera features and the
+    /// recogniser to gesture events.
+    Pipeline = 30,
 }
 
 impl Group {
     /// Every group, in file order.
-    pub const ALL: [Group; 14] = [
+    pub const ALL: [Group; 15] = [
         Group::CameraProject,
         Group::CameraUnproject,
         Group::KinematicsForward,
@@ -157,6 +161,7 @@ impl Group {
         Group::MlpF32,
         Group::MlpInt16,
         Group::Gestures,
+        Group::Pipeline,
     ];
     /// The group's id in the file.
     pub const fn id(self) -> u16 {
@@ -183,6 +188,7 @@ impl Group {
             Group::MlpF32 => "mlp.f32",
             Group::MlpInt16 => "mlp.int16",
             Group::Gestures => "gestures",
+            Group::Pipeline => "pipeline",
         }
     }
     /// What one unit of work of the group is (for per-unit instruction counts).
@@ -194,7 +200,7 @@ impl Group {
             Group::Particles => "filter step",
             Group::MlpF32 | Group::MlpInt16 => "window",
             Group::Gestures => "sequence",
-            Group::Tracker => "stereo frame",
+            Group::Tracker | Group::Pipeline => "stereo frame",
             _ => "frame",
         }
     }
@@ -215,6 +221,9 @@ pub struct Work<'a> {
     pub nets: &'a mut [recog::BoardNet],
     /// int16 networks of a `gestures` vector (14 KB each).
     pub nets_q: &'a mut [recog::BoardNetQ],
+    /// f32 networks over the camera feature set of a `pipeline` vector (27 KB each; up to
+    /// [`recog::MAX_NETS`] are used).
+    pub camera_nets: &'a mut [recog::CameraNet],
 }
 
 const fn max(a: usize, b: usize) -> usize {
@@ -262,6 +271,7 @@ pub fn compute(
         Group::Blobs => frontend::compute_blobs(&mut r, &mut w, work)?,
         Group::Frontend => frontend::compute_frontend(&mut r, &mut w, work)?,
         Group::Tracker => tracker::compute(&mut r, &mut w, work)?,
+        Group::Pipeline => pipeline::compute(&mut r, &mut w, work)?,
         Group::MlpF32 => recog::compute_f32(&mut r, &mut w)?,
         Group::MlpInt16 => recog::compute_q15(&mut r, &mut w)?,
         Group::Gestures => recog::compute_gestures(&mut r, &mut w, work)?,
@@ -642,7 +652,7 @@ mod tests {
         assert!(!f.is_empty());
         let mut scratch = std::vec![0u8; 1 << 20];
         let mut groups = 0;
-        let (mut a, mut b, mut c, mut d, mut e) = test_work();
+        let (mut a, mut b, mut c, mut d, mut e, mut cn) = test_work();
         let (n, same) = check_all(
             &f,
             &mut scratch,
@@ -652,6 +662,7 @@ mod tests {
                 u32s: &mut c,
                 nets: &mut d,
                 nets_q: &mut e,
+                camera_nets: &mut cn,
             },
             || 0,
             |r| {
@@ -758,13 +769,14 @@ mod tests {
         v[HEADER_LEN - 4..HEADER_LEN].copy_from_slice(&crc.to_le_bytes());
         let f = VectorFile::parse_exact(&v).unwrap();
         let mut scratch = std::vec![0u8; 1 << 20];
-        let (mut a, mut b, mut c, mut d, mut e) = test_work();
+        let (mut a, mut b, mut c, mut d, mut e, mut cn) = test_work();
         let mut work = Work {
             u8s: &mut a,
             u16s: &mut b,
             u32s: &mut c,
             nets: &mut d,
             nets_q: &mut e,
+            camera_nets: &mut cn,
         };
         let (n, same) = check_all(&f, &mut scratch, &mut work, || 0, |_| {});
         assert_eq!(same + 1, n);
@@ -784,6 +796,7 @@ mod tests {
         std::vec::Vec<u32>,
         std::vec::Vec<recog::BoardNet>,
         std::vec::Vec<recog::BoardNetQ>,
+        std::vec::Vec<recog::CameraNet>,
     );
 
     fn test_work() -> TestWork {
@@ -793,19 +806,21 @@ mod tests {
             std::vec![0; WORK_U32],
             std::vec![recog::BoardNet::ZERO; recog::MAX_NETWORKS],
             std::vec![recog::BoardNetQ::ZERO; recog::MAX_NETWORKS],
+            std::vec![recog::CameraNet::ZERO; recog::MAX_NETS],
         )
     }
 
     #[test]
     fn compute_survives_garbage() {
         let mut out = std::vec![0u8; 1 << 16];
-        let (mut a, mut b, mut c, mut d, mut e) = test_work();
+        let (mut a, mut b, mut c, mut d, mut e, mut cn) = test_work();
         let mut work = Work {
             u8s: &mut a,
             u16s: &mut b,
             u32s: &mut c,
             nets: &mut d,
             nets_q: &mut e,
+            camera_nets: &mut cn,
         };
         for g in Group::ALL {
             for len in [0usize, 1, 7, 64, 300, 5000] {

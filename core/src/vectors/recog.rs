@@ -45,6 +45,10 @@ pub const MAX_NETWORKS: usize = 48;
 pub type BoardNet = Mlp<INPUT, 25, 90>;
 /// The board's int16 network.
 pub type BoardNetQ = MlpQ15<INPUT, 25, 90>;
+/// Network input over the camera feature set ([`crate::pose::CAMERA_FEATURES`] per pose).
+pub const CAMERA_INPUT: usize = crate::pose::CAMERA_FEATURES * WINDOW;
+/// The board's f32 network over the camera feature set (a `pipeline` vector's).
+pub type CameraNet = Mlp<CAMERA_INPUT, 25, 90>;
 
 /// A stable byte per blob error (0 is success).
 pub fn blob_error_code(e: &BlobError) -> u8 {
@@ -99,15 +103,16 @@ fn encode_windows(w: &mut Writer<'_>, windows: &[[f32; INPUT]]) -> Result<(), Ve
     windows.iter().try_for_each(|x| w.f32s(x))
 }
 
-/// The recogniser's settings in a `gestures` vector.
+/// The recogniser's settings in a `gestures` vector (or, over the camera feature set, a
+/// `pipeline` vector).
 #[derive(Clone, Copy, Debug)]
-pub struct RecogSettings {
+pub struct RecogSettings<const F: usize = FEATURES> {
     /// Run the int16 networks.
     pub fixed: bool,
     /// Gate.
     pub gate: GateConfig,
     /// Standardisation.
-    pub norm: PoseNorm<FEATURES>,
+    pub norm: PoseNorm<F>,
     /// Decider.
     pub decider: DeciderConfig<GESTURES>,
     /// Networks per role, averaged (1: one network per role).
@@ -127,13 +132,12 @@ fn role_bytes(r: &Role) -> [u8; 3] {
     }
 }
 
-/// Encodes a `gestures` input: settings, networks `(role, blob)` (role-major, `s.ensemble`
-/// per role) and frames.
-pub fn encode_gestures(
+/// Encodes the recogniser's part of a `gestures` or `pipeline` input: settings and networks
+/// `(role, blob)` (role-major, `s.ensemble` per role).
+pub fn encode_settings<const F: usize>(
     w: &mut Writer<'_>,
-    s: &RecogSettings,
+    s: &RecogSettings<F>,
     nets: &[(Role, &[u8])],
-    frames: &[Option<[f32; FEATURES]>],
 ) -> Result<(), VectorError> {
     w.u8(u8::from(s.fixed))?;
     w.f32s(&[s.gate.lower, s.gate.upper])?;
@@ -164,6 +168,18 @@ pub fn encode_gestures(
         w.bytes(&role_bytes(r))?;
         encode_blob(w, b)?;
     }
+    Ok(())
+}
+
+/// Encodes a `gestures` input: settings, networks `(role, blob)` (role-major, `s.ensemble`
+/// per role) and frames.
+pub fn encode_gestures(
+    w: &mut Writer<'_>,
+    s: &RecogSettings,
+    nets: &[(Role, &[u8])],
+    frames: &[Option<[f32; FEATURES]>],
+) -> Result<(), VectorError> {
+    encode_settings(w, s, nets)?;
     w.u32(frames.len() as u32)?;
     for f in frames {
         match f {
@@ -229,7 +245,7 @@ pub(super) fn compute_q15(r: &mut Reader<'_>, w: &mut Writer<'_>) -> Result<u32,
     Ok(n)
 }
 
-fn decision_code(d: Decision) -> u8 {
+pub(super) fn decision_code(d: Decision) -> u8 {
     match d {
         Decision::Emit => 0,
         Decision::Hold => 1,
@@ -239,16 +255,16 @@ fn decision_code(d: Decision) -> u8 {
     }
 }
 
-struct Parsed<'a> {
-    settings: RecogSettings,
+pub(super) struct Parsed<'a, const F: usize> {
+    pub(super) settings: RecogSettings<F>,
     /// The role of every network (role-major).
     roles: [Role; MAX_NETWORKS],
-    blobs: [&'a [u8]; MAX_NETWORKS],
+    pub(super) blobs: [&'a [u8]; MAX_NETWORKS],
     /// Networks.
-    count: usize,
+    pub(super) count: usize,
 }
 
-impl Parsed<'_> {
+impl<const F: usize> Parsed<'_, F> {
     fn ensemble(&self) -> usize {
         usize::from(self.settings.ensemble).max(1)
     }
@@ -272,7 +288,9 @@ impl Parsed<'_> {
     }
 }
 
-fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
+pub(super) fn parse_settings<'a, const F: usize>(
+    r: &mut Reader<'a>,
+) -> Result<Parsed<'a, F>, VectorError> {
     let fixed = r.u8()? != 0;
     let [lower, upper] = r.f32s::<2>()?;
     let gate = GateConfig {
@@ -282,8 +300,8 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
         min_interval_frames: r.u32()?,
     };
     let norm = PoseNorm {
-        mean: r.f32s::<FEATURES>()?,
-        inv_std: r.f32s::<FEATURES>()?,
+        mean: r.f32s::<F>()?,
+        inv_std: r.f32s::<F>()?,
     };
     let threshold = r.f32s::<GESTURES>()?;
     let refractory_frames = r.u32()?;
@@ -358,27 +376,35 @@ fn parse_settings<'a>(r: &mut Reader<'a>) -> Result<Parsed<'a>, VectorError> {
     })
 }
 
+/// One [`Mean`] per role over its ensemble's consecutive networks, and the roles; `None`
+/// when the networks do not form ensembles of one role each.
+pub(super) fn means<'n, Net, const F: usize>(
+    p: &Parsed<'_, F>,
+    nets: &'n [Net],
+) -> Option<(
+    heapless::Vec<Mean<'n, Net>, MAX_NETS>,
+    [Role; MAX_NETS],
+    usize,
+)> {
+    let (group_roles, groups) = p.group_roles()?;
+    let mut means: heapless::Vec<Mean<'n, Net>, MAX_NETS> = heapless::Vec::new();
+    for g in nets.chunks_exact(p.ensemble()).take(groups) {
+        means.push(Mean::new(g).ok()?).ok()?;
+    }
+    Some((means, group_roles, groups))
+}
+
 fn run_frames<Net: Network<INPUT>>(
-    p: &Parsed<'_>,
+    p: &Parsed<'_, FEATURES>,
     nets: &[Net],
     r: &mut Reader<'_>,
     w: &mut Writer<'_>,
 ) -> Result<(), VectorError> {
     let s = &p.settings;
-    let e = p.ensemble();
-    let Some((group_roles, groups)) = p.group_roles() else {
+    let Some((means, group_roles, groups)) = means(p, nets) else {
         skip_frames(r)?;
         return w.u8(STATUS_ENSEMBLE);
     };
-    // one `Mean` per role over its `e` consecutive networks (group_roles checked the count)
-    let mut means: heapless::Vec<Mean<'_, Net>, MAX_NETS> = heapless::Vec::new();
-    for g in nets.chunks_exact(e).take(groups) {
-        let pushed = Mean::new(g).ok().is_some_and(|m| means.push(m).is_ok());
-        if !pushed {
-            skip_frames(r)?;
-            return w.u8(STATUS_ENSEMBLE);
-        }
-    }
     let roles = group_roles.get(..groups).unwrap_or(&[]);
     let mut rec =
         match Recognizer::<FEATURES, WINDOW, INPUT, GESTURES, MAX_NETS, Mean<'_, Net>>::new(
@@ -410,7 +436,7 @@ fn run_frames<Net: Network<INPUT>>(
 /// Decodes the vector's `p.count` blobs into `nets` with `load` and runs the recogniser on
 /// them; a blob that does not load gives its error code as the status.
 fn load_and_run<N: Network<INPUT>>(
-    p: &Parsed<'_>,
+    p: &Parsed<'_, FEATURES>,
     nets: &mut [N],
     load: fn(&[u8], &mut N) -> Result<(), BlobError>,
     r: &mut Reader<'_>,
@@ -441,7 +467,7 @@ pub(super) fn compute_gestures(
     w: &mut Writer<'_>,
     work: &mut super::Work<'_>,
 ) -> Result<u32, VectorError> {
-    let p = parse_settings(r)?;
+    let p = parse_settings::<FEATURES>(r)?;
     if p.settings.fixed {
         load_and_run(&p, work.nets_q, blob::load_q15, r, w)?;
     } else {

@@ -17,6 +17,7 @@
 
 use super::{Reader, VectorError, Work, Writer};
 use crate::camera::StereoRig;
+use crate::image::YuyvFrame;
 use crate::math::Vec3;
 use crate::pipeline::frontend::{FrontEnd, FrontEndBuffers};
 use crate::pipeline::tracker::{StereoTracker, TrackerBuffers, TrackerOutput, TrackerParams};
@@ -35,7 +36,7 @@ pub const STATUS_PARAMS: u8 = 2;
 /// Status: the tracker refused the rig, the parameters or the frame size.
 pub const STATUS_TRACKER: u8 = 3;
 
-type Board<'a> = StereoTracker<'a, 2, 1, 1>;
+pub(super) type Board<'a> = StereoTracker<'a, 2, 1, 1>;
 type BoardFrontEnd<'a> = FrontEnd<'a, 2, 1, 1>;
 
 /// Values of each [`Work`] buffer the group needs at `w × h`: (u8, u16, u32).
@@ -85,7 +86,7 @@ fn write_vec(w: &mut Writer<'_>, v: Vec3) -> Result<(), VectorError> {
     w.f32s(&v.to_array())
 }
 
-fn write_frame(
+pub(super) fn write_frame(
     w: &mut Writer<'_>,
     out: &TrackerOutput,
     features: Option<&[f32; CAMERA_FEATURES]>,
@@ -143,11 +144,23 @@ fn write_frame(
     }
 }
 
-pub(super) fn compute(
+/// A tracker built from a `tracker` input on the caller's buffers, with what remains to read.
+pub(super) struct Built<'w> {
+    /// The tracker.
+    pub tracker: Board<'w>,
+    /// Stereo frames that follow in the input.
+    pub frames: u32,
+    /// Frame size.
+    pub size: (u16, u16),
+}
+
+/// Reads a `tracker` input up to its frames and builds the tracker on `(u8s, u16s, u32s)`;
+/// `Ok(Err(status))` when the input decodes but the tracker refuses it (the rest of the
+/// input is then consumed).
+pub(super) fn build<'w>(
     r: &mut Reader<'_>,
-    w: &mut Writer<'_>,
-    work: &mut Work<'_>,
-) -> Result<u32, VectorError> {
+    (u8s, u16s, u32s): (&'w mut [u8], &'w mut [u16], &'w mut [u32]),
+) -> Result<Result<Built<'w>, u8>, VectorError> {
     let (width, height) = (r.u16()?, r.u16()?);
     let n = width as usize * height as usize;
     if width == 0 || height == 0 || width % 2 != 0 || n > MAX_TRACKER_PIXELS {
@@ -162,38 +175,35 @@ pub(super) fn compute(
         *v = r.u16()?;
     }
     let frames = r.u32()?;
-    let frame_len = 2 * n;
     let status = match (&rig, &params) {
         (Err(_), _) => STATUS_RIG,
         (_, Err(_)) => STATUS_PARAMS,
         _ => 0,
     };
     let (Ok(rig), Ok(params)) = (rig, params) else {
-        w.u8(status)?;
         r.rest();
-        return Ok(0);
+        return Ok(Err(status));
     };
     let k = rig.left.intrinsics();
     if (k.width, k.height) != (width, height) {
-        w.u8(STATUS_TRACKER)?;
         r.rest();
-        return Ok(0);
+        return Ok(Err(STATUS_TRACKER));
     }
     let (n8, n16, n32) = work_len(width, height);
-    if work.u8s.len() < n8 || work.u16s.len() < n16 || work.u32s.len() < n32 {
+    if u8s.len() < n8 || u16s.len() < n16 || u32s.len() < n32 {
         return Err(VectorError::WorkTooSmall);
     }
     let (nm, nb, nl, ns) = BoardFrontEnd::lens(width, height);
-    let (masks_l, rest8) = work.u8s.split_at_mut(nb);
+    let (masks_l, rest8) = u8s.split_at_mut(nb);
     let (masks_r, rest8) = rest8.split_at_mut(nb);
     let eroded = &mut rest8[..Board::eroded_len(width, height)];
-    let (model_l, rest16) = work.u16s.split_at_mut(nm);
+    let (model_l, rest16) = u16s.split_at_mut(nm);
     let (model_r, rest16) = rest16.split_at_mut(nm);
     let (labels_l, rest16) = rest16.split_at_mut(nl);
     let (labels_r, rest16) = rest16.split_at_mut(nl);
     let (parent_l, rest16) = rest16.split_at_mut(ns);
     let parent_r = &mut rest16[..ns];
-    let (area_l, rest32) = work.u32s.split_at_mut(ns);
+    let (area_l, rest32) = u32s.split_at_mut(ns);
     let area_r = &mut rest32[..ns];
     let buffers = TrackerBuffers {
         left: FrontEndBuffers {
@@ -212,30 +222,58 @@ pub(super) fn compute(
         },
         eroded,
     };
-    let mut tracker = match Board::new(rig, buffers, SkinModel { prob_q16 }, &params) {
-        Ok(t) => t,
+    match Board::new(rig, buffers, SkinModel { prob_q16 }, &params) {
+        Ok(tracker) => Ok(Ok(Built {
+            tracker,
+            frames,
+            size: (width, height),
+        })),
         Err(_) => {
-            w.u8(STATUS_TRACKER)?;
             r.rest();
+            Ok(Err(STATUS_TRACKER))
+        }
+    }
+}
+
+/// The next stereo frame of the input.
+pub(super) fn next_pair<'a>(
+    r: &mut Reader<'a>,
+    (width, height): (u16, u16),
+) -> Result<(YuyvFrame<'a>, YuyvFrame<'a>), VectorError> {
+    let len = 2 * width as usize * height as usize;
+    let bad = |_| VectorError::BadInput;
+    let left = YuyvFrame::packed(r.bytes(len)?, width, height).map_err(bad)?;
+    let right = YuyvFrame::packed(r.bytes(len)?, width, height).map_err(bad)?;
+    Ok((left, right))
+}
+
+pub(super) fn compute(
+    r: &mut Reader<'_>,
+    w: &mut Writer<'_>,
+    work: &mut Work<'_>,
+) -> Result<u32, VectorError> {
+    let bufs = (&mut *work.u8s, &mut *work.u16s, &mut *work.u32s);
+    let mut b = match build(r, bufs)? {
+        Ok(b) => b,
+        Err(status) => {
+            w.u8(status)?;
             return Ok(0);
         }
     };
+    let rig = *b.tracker.rig();
     let mut features = PoseFeatures::new(
         rig.left_height_above_floor_mm,
         crate::body::BodyRatios::MEASURED,
     );
     w.u8(0)?;
-    let bad = |_| VectorError::BadInput;
-    for _ in 0..frames {
-        let left =
-            crate::image::YuyvFrame::packed(r.bytes(frame_len)?, width, height).map_err(bad)?;
-        let right =
-            crate::image::YuyvFrame::packed(r.bytes(frame_len)?, width, height).map_err(bad)?;
-        let out = tracker
+    for _ in 0..b.frames {
+        let (left, right) = next_pair(r, b.size)?;
+        let out = b
+            .tracker
             .push(&left, &right)
             .map_err(|_| VectorError::BadInput)?;
         let f = features.push_tracked(out.camera_pose().as_ref());
         write_frame(w, &out, f.as_ref())?;
     }
-    Ok(frames)
+    Ok(b.frames)
 }

@@ -20,12 +20,13 @@ use gesticam_core::locate::{LocateParams, Method};
 use gesticam_core::mlp::blob;
 use gesticam_core::mlp::fixed::quantize;
 use gesticam_core::pipeline::tracker::TrackerParams;
+use gesticam_core::pose::CAMERA_FEATURES;
 use gesticam_core::skin::{BINS, SkinModel, SkinParams};
-use gesticam_core::vectors::tracker;
 use gesticam_core::vectors::{
     self, Group, HEADER_LEN, VectorError, Work, Writer, camera, frontend, kinematics, particles,
     recog,
 };
+use gesticam_core::vectors::{pipeline, tracker};
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
 use std::f32::consts::PI;
@@ -51,6 +52,7 @@ pub struct WorkBuffers {
     u32s: Vec<u32>,
     nets: Vec<recog::BoardNet>,
     nets_q: Vec<recog::BoardNetQ>,
+    camera_nets: Vec<recog::CameraNet>,
 }
 
 impl Default for WorkBuffers {
@@ -61,6 +63,7 @@ impl Default for WorkBuffers {
             u32s: vec![0; vectors::WORK_U32],
             nets: vec![recog::BoardNet::ZERO; recog::MAX_NETWORKS],
             nets_q: vec![recog::BoardNetQ::ZERO; recog::MAX_NETWORKS],
+            camera_nets: vec![recog::CameraNet::ZERO; recog::MAX_NETS],
         }
     }
 }
@@ -74,6 +77,7 @@ impl WorkBuffers {
             u32s: &mut self.u32s,
             nets: &mut self.nets,
             nets_q: &mut self.nets_q,
+            camera_nets: &mut self.camera_nets,
         }
     }
 }
@@ -309,8 +313,10 @@ pub fn generate() -> anyhow::Result<Vec<u8>> {
     })?;
 
     image_stages(&mut b)?;
-    tracker_stage(&mut b)?;
+    let scene = tracker_scene()?;
+    tracker_stage(&mut b, &scene)?;
     recog_synthetic(&mut b, &mut rng)?;
+    pipeline_stage(&mut b, &scene)?;
 
     Ok(b.finish()?)
 }
@@ -350,7 +356,10 @@ pub fn tracker_scene() -> anyhow::Result<(StereoRig, SkinModel, Vec<StereoFrame>
         BackgroundSource, DropMode, MotionSource, SceneSettings, Sleeves,
     };
     use anyhow::Context;
-    let dir = std::env::temp_dir().join(format!("gesticam-vectors-{}", std::process::id()));
+    // one folder per call: tests render it concurrently
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("gesticam-vectors-{}-{call}", std::process::id()));
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let result = (|| {
         let table = dir.join("skin.txt");
@@ -409,8 +418,11 @@ pub fn tracker_scene() -> anyhow::Result<(StereoRig, SkinModel, Vec<StereoFrame>
     result
 }
 
-fn tracker_stage(b: &mut Builder) -> anyhow::Result<()> {
-    let (rig, skin, frames) = tracker_scene()?;
+/// A rendered stereo scene: its rig, skin model and stereo frames.
+type StereoScene = (StereoRig, SkinModel, Vec<StereoFrame>);
+
+fn tracker_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::Result<()> {
+    let (rig, skin) = (*rig, skin.clone());
     let (w, h) = (rig.left.intrinsics().width, rig.left.intrinsics().height);
     let refs: Vec<(&[u8], &[u8])> = frames
         .iter()
@@ -440,6 +452,115 @@ fn tracker_stage(b: &mut Builder) -> anyhow::Result<()> {
     bad.frontend.blobs.t_low = 0;
     b.add(Group::Tracker, |wr| {
         tracker::encode_tracker(wr, &rig, &bad, &skin, w, h, &refs[..1])
+    })?;
+    Ok(())
+}
+
+/// A seeded random camera-feature network (as [`random_board_net`], 200 inputs).
+fn random_camera_net(rng: &mut Pcg32) -> Box<recog::CameraNet> {
+    let mut m = Box::new(recog::CameraNet::ZERO);
+    let a1 = 3.0 * 2.4 / (recog::CAMERA_INPUT as f32 + 1.0);
+    m.l1.weight
+        .iter_mut()
+        .flatten()
+        .chain(m.l1.bias.iter_mut())
+        .for_each(|w| *w = uniform(rng, -a1, a1) * 4.0);
+    m.l2.weight
+        .iter_mut()
+        .flatten()
+        .chain(m.l2.bias.iter_mut())
+        .for_each(|w| *w = uniform(rng, -0.4, 0.4));
+    m.out
+        .weight
+        .iter_mut()
+        .flatten()
+        .chain(m.out.bias.iter_mut())
+        .for_each(|w| *w = uniform(rng, -0.5, 0.5));
+    m
+}
+
+/// The roles of the `pipeline` vectors' networks.
+pub const PIPELINE_ROLES: [Role; 3] = [
+    Role::Gesture {
+        gesture: 0,
+        hand: Hand::Body,
+    },
+    Role::Gesture {
+        gesture: 4,
+        hand: Hand::Left,
+    },
+    Role::Preparation,
+];
+
+/// The seeded networks of the `pipeline` vectors, one per [`PIPELINE_ROLES`].
+pub fn pipeline_nets() -> Vec<Box<recog::CameraNet>> {
+    let mut rng = Pcg32::seed_from_u64(30);
+    PIPELINE_ROLES
+        .iter()
+        .map(|_| random_camera_net(&mut rng))
+        .collect()
+}
+
+/// The settings of the `pipeline` vectors: windows every frame (so the tracker scene's frames
+/// fill them), low thresholds so the seeded networks fire.
+pub fn pipeline_settings() -> recog::RecogSettings<CAMERA_FEATURES> {
+    recog::RecogSettings {
+        fixed: false,
+        gate: GateConfig {
+            lower: 0.0,
+            upper: f32::MAX,
+            idle_frames: 1,
+            min_interval_frames: 1,
+        },
+        norm: PoseNorm::IDENTITY,
+        decider: DeciderConfig {
+            threshold: [0.2; recog::GESTURES],
+            refractory_frames: 2,
+            use_phase: false,
+            rule: [HandRule::Either; recog::GESTURES],
+            delay_frames: 0,
+            gesture_refractory_frames: [0; recog::GESTURES],
+            gesture_early_frames: [0; recog::GESTURES],
+            smoothing: 0.0,
+        },
+        ensemble: 1,
+    }
+}
+
+/// The `pipeline` group: the tracker scene through the whole pipeline with seeded camera
+/// networks (a body gesture, a left-hand gesture, preparation); then refusals: a truncated
+/// blob, a rig for another size.
+fn pipeline_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::Result<()> {
+    let (w, h) = (rig.left.intrinsics().width, rig.left.intrinsics().height);
+    let refs: Vec<(&[u8], &[u8])> = frames
+        .iter()
+        .map(|(l, r)| (l.as_slice(), r.as_slice()))
+        .collect();
+    let mut buf = vec![0u8; 1 << 16];
+    let mut blobs = Vec::new();
+    for n in pipeline_nets() {
+        let n = blob::write_f32(&*n, &mut buf).map_err(|_| VectorError::OutputFull)?;
+        blobs.push(buf[..n].to_vec());
+    }
+    let nets: Vec<(Role, &[u8])> = PIPELINE_ROLES
+        .iter()
+        .zip(&blobs)
+        .map(|(r, b)| (*r, b.as_slice()))
+        .collect();
+    let s = pipeline_settings();
+    let params = TrackerParams::default();
+    b.add(Group::Pipeline, |wr| {
+        pipeline::encode_pipeline(wr, &s, &nets, rig, &params, skin, (w, h), &refs)
+    })?;
+    let truncated = &blobs[0][..blobs[0].len() / 2];
+    let mut bad = nets.clone();
+    bad[0].1 = truncated;
+    b.add(Group::Pipeline, |wr| {
+        pipeline::encode_pipeline(wr, &s, &bad, rig, &params, skin, (w, h), &refs[..1])
+    })?;
+    let other = rig.scaled_to(64, 48)?;
+    b.add(Group::Pipeline, |wr| {
+        pipeline::encode_pipeline(wr, &s, &nets, &other, &params, skin, (w, h), &refs[..1])
     })?;
     Ok(())
 }
@@ -847,6 +968,46 @@ mod tests {
         );
         assert!(converged >= 6, "converged in {converged} frames");
         assert!(with_features >= 6, "features in {with_features} frames");
+    }
+
+    #[test]
+    fn the_pipeline_vectors_scene_gives_features_and_events() {
+        use crate::tracker::eval::{packed, with_tracker};
+        use gesticam_core::gestures::Recognizer;
+        use gesticam_core::mlp::Mean;
+        use gesticam_core::pipeline::gestures::GesturePipeline;
+        let (rig, skin, frames) = tracker_scene().unwrap();
+        let (w, h) = (rig.left.intrinsics().width, rig.left.intrinsics().height);
+        let nets: Vec<recog::CameraNet> = pipeline_nets().into_iter().map(|n| *n).collect();
+        let means: Vec<Mean<'_, recog::CameraNet>> =
+            nets.chunks(1).map(|c| Mean::new(c).unwrap()).collect();
+        let s = pipeline_settings();
+        let rec = Recognizer::<
+            CAMERA_FEATURES,
+            { recog::WINDOW },
+            { recog::CAMERA_INPUT },
+            { recog::GESTURES },
+            { recog::MAX_NETS },
+            Mean<'_, recog::CameraNet>,
+        >::new(s.norm, s.gate, &means, &PIPELINE_ROLES, s.decider)
+        .unwrap();
+        let (features, events) =
+            with_tracker::<2, 1, 1, _>(&rig, (w, h), &skin, &TrackerParams::default(), |tr| {
+                let mut p = GesturePipeline::new(tr, rec);
+                let (mut features, mut events) = (0, 0);
+                for (t, (l, r)) in frames.iter().enumerate() {
+                    let o = p
+                        .push(&packed(l, (w, h), t)?, &packed(r, (w, h), t)?)
+                        .map_err(|e| anyhow::anyhow!("{e}"))?;
+                    features += usize::from(o.features.is_some());
+                    events += usize::from(o.recognition.event.is_some());
+                }
+                Ok((features, events))
+            })
+            .unwrap();
+        // the vector exercises the recogniser too: features reach it and events fire
+        assert!(features >= 6, "features in {features} frames");
+        assert!(events >= 1, "{events} events");
     }
 
     #[test]
