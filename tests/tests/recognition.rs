@@ -695,3 +695,38 @@ fn the_stereo_pipeline_refuses_a_model_of_skeleton_features() {
         "{e}"
     );
 }
+
+#[test]
+fn saving_replaces_a_model_whole_or_not_at_all() {
+    let (m, seqs) = synthetic_model();
+    let dir = tmp("atomic").join("model");
+    m.save(&dir).unwrap();
+    let before = Model::load(&dir).unwrap().run(&seqs[0], false).unwrap();
+    let manifest = std::fs::read(dir.join("model.json")).unwrap();
+    // a save that cannot finish (its working folder cannot be made) leaves the model as it was
+    let blocker = dir.with_file_name("model.writing");
+    std::fs::write(&blocker, b"not a folder").unwrap();
+    let e = format!("{:#}", m.save(&dir).err().unwrap());
+    assert!(e.contains("model.writing"), "{e}");
+    assert_eq!(std::fs::read(dir.join("model.json")).unwrap(), manifest);
+    assert_eq!(
+        Model::load(&dir).unwrap().run(&seqs[0], false).unwrap(),
+        before
+    );
+    std::fs::remove_file(&blocker).unwrap();
+    // a folder of something else is refused and left alone
+    let other = tmp("atomic-other");
+    std::fs::write(other.join("notes.txt"), b"mine").unwrap();
+    let e = m.save(&other).err().unwrap().to_string();
+    assert!(e.contains("holds no model"), "{e}");
+    assert_eq!(std::fs::read(other.join("notes.txt")).unwrap(), b"mine");
+    // replacing a model folder whole: files of the old one do not survive beside the new one
+    std::fs::write(dir.join("g99_body.f32.gcnn"), b"stale").unwrap();
+    m.save(&dir).unwrap();
+    assert!(!dir.join("g99_body.f32.gcnn").exists());
+    assert!(!dir.with_file_name("model.replaced").exists());
+    assert_eq!(
+        Model::load(&dir).unwrap().run(&seqs[0], false).unwrap(),
+        before
+    );
+}

@@ -325,7 +325,62 @@ impl Model {
     }
 
     /// Writes the model folder.
+    ///
+    /// The folder is replaced whole or not at all: the model is written into a sibling
+    /// folder (`<dir>.writing`) that takes `dir`'s place once every file is written, so a
+    /// failed write leaves an existing model as it was. An existing `dir` must be empty or hold
+    /// a model (a `model.json`); anything else is refused, never overwritten.
     pub fn save(&self, dir: &Path) -> Result<()> {
+        if dir.exists() {
+            let empty = std::fs::read_dir(dir)
+                .with_context(|| format!("{}: cannot read the folder", dir.display()))?
+                .next()
+                .is_none();
+            if !empty && !dir.join("model.json").is_file() {
+                bail!(
+                    "{} exists and holds no model (no model.json): give a new or empty folder",
+                    dir.display()
+                );
+            }
+        }
+        let sibling = |what: &str| {
+            let mut name = dir.file_name().unwrap_or_default().to_os_string();
+            name.push(format!(".{what}"));
+            dir.with_file_name(name)
+        };
+        let (tmp, old) = (sibling("writing"), sibling("replaced"));
+        for p in [&tmp, &old] {
+            if p.exists() {
+                std::fs::remove_dir_all(p).with_context(|| {
+                    format!("{}: cannot remove what an earlier save left", p.display())
+                })?;
+            }
+        }
+        if let Err(e) = self.write_into(&tmp) {
+            let _ = std::fs::remove_dir_all(&tmp);
+            return Err(e);
+        }
+        if dir.exists() {
+            std::fs::rename(dir, &old)
+                .with_context(|| format!("cannot move {} aside", dir.display()))?;
+        }
+        std::fs::rename(&tmp, dir).with_context(|| {
+            format!(
+                "cannot move {} to {} (the previous model is in {})",
+                tmp.display(),
+                dir.display(),
+                old.display()
+            )
+        })?;
+        if old.exists() {
+            std::fs::remove_dir_all(&old)
+                .with_context(|| format!("cannot remove {}", old.display()))?;
+        }
+        Ok(())
+    }
+
+    /// Writes the model's files into a new folder `dir`.
+    fn write_into(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let mut buf = vec![0u8; 1 << 20];
         for (k, e) in self.manifest.nets.iter().enumerate() {
