@@ -7,7 +7,7 @@ use crate::recognition::eval::{Scores, report, scores};
 use crate::recognition::features::GESTURES;
 use crate::recognition::model::{Manifest, Model};
 use crate::recognition::sequence::Sequence;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -111,6 +111,14 @@ struct EvalJson<'a> {
 
 /// Runs `gesticam eval`.
 pub fn handle(a: &Args) -> Result<()> {
+    let outputs: Vec<(&str, &std::path::Path)> = [("--events", &a.events), ("--scores", &a.scores)]
+        .into_iter()
+        .filter_map(|(f, p)| p.as_deref().map(|p| (f, p)))
+        .collect();
+    let mut inputs = vec![("--model", a.model.as_path())];
+    inputs.extend(a.msrc12.as_deref().map(|p| ("--msrc12", p)));
+    inputs.extend(a.scenes.as_deref().map(|p| ("--scenes", p)));
+    crate::output::refuse_clashes(&outputs, &inputs)?;
     let model = Model::load(&a.model)?;
     let seqs = match (&a.msrc12, &a.scenes) {
         (_, Some(dir)) => {
@@ -163,7 +171,7 @@ pub fn handle(a: &Args) -> Result<()> {
                 let _ = writeln!(out, "{},tag,{},{}", q.name, t.frame, t.gesture + 1);
             }
         }
-        std::fs::write(p, out).with_context(|| format!("writing {}", p.display()))?;
+        crate::output::write_atomic(p, out.as_bytes())?;
     }
     if let Some(p) = &a.scores {
         use std::fmt::Write as _;
@@ -183,7 +191,7 @@ pub fn handle(a: &Args) -> Result<()> {
                 }
             }
         }
-        std::fs::write(p, out).with_context(|| format!("writing {}", p.display()))?;
+        crate::output::write_atomic(p, out.as_bytes())?;
     }
     if a.json {
         let j = EvalJson {

@@ -85,6 +85,13 @@ pub fn handle(a: &Args) -> Result<()> {
             masks,
             out,
         } => {
+            let mut inputs: Vec<(&str, &std::path::Path)> = Vec::new();
+            for (flag, p) in [("--table", table), ("--images", images), ("--masks", masks)] {
+                if let Some(p) = p {
+                    inputs.push((flag, p.as_path()));
+                }
+            }
+            crate::output::refuse_clashes(&[("--out", out.as_path())], &inputs)?;
             let samples = match (table, images, masks) {
                 (Some(t), _, _) => skin::load_table(t)?,
                 (None, Some(i), Some(m)) => skin::load_marked(i, m)?,

@@ -241,7 +241,7 @@ pub fn save_model(path: &Path, m: &SkinModel) -> Result<()> {
     let n = m
         .to_postcard(&mut buf)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
-    std::fs::write(path, &buf[..n]).with_context(|| format!("cannot write {}", path.display()))
+    crate::output::write_atomic(path, &buf[..n])
 }
 
 /// Reads a model blob.
