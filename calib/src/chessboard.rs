@@ -112,6 +112,67 @@ pub struct DetectParams {
     pub subpix: SubPixParams,
 }
 
+impl DetectParams {
+    /// Checks every field against its range, so that no setting costs unbounded time or
+    /// memory: blur σ in (0, 20] px, NMS radius 1–50 px, response fraction in [0, 1), ring
+    /// radius in [1, 50] px, contrast in [0, 255], match radius in (0, 1], edge angle in
+    /// (0, 90]°, downscale 1–64, sub-pixel half window 1–50 px, 1–1000 iterations, a positive
+    /// finite step.
+    pub fn check(&self) -> Result<(), DetectError> {
+        let bad = |name, value: f64, allowed| {
+            Err(DetectError::BadParameter {
+                name,
+                value,
+                allowed,
+            })
+        };
+        let f = |x: f32| f64::from(x);
+        let s = &self.subpix;
+        if !(self.blur_sigma_px > 0.0 && self.blur_sigma_px <= 20.0) {
+            return bad("blur_sigma_px", f(self.blur_sigma_px), "(0, 20]");
+        }
+        if !(1..=50).contains(&self.nms_radius_px) {
+            return bad("nms_radius_px", self.nms_radius_px as f64, "1..=50");
+        }
+        if !(self.min_response_rel >= 0.0 && self.min_response_rel < 1.0) {
+            return bad("min_response_rel", f(self.min_response_rel), "[0, 1)");
+        }
+        if !(self.ring_radius_px >= 1.0 && self.ring_radius_px <= 50.0) {
+            return bad("ring_radius_px", f(self.ring_radius_px), "[1, 50]");
+        }
+        if !(self.min_contrast >= 0.0 && self.min_contrast <= 255.0) {
+            return bad("min_contrast", f(self.min_contrast), "[0, 255]");
+        }
+        if !(self.match_radius_rel > 0.0 && self.match_radius_rel <= 1.0) {
+            return bad("match_radius_rel", f(self.match_radius_rel), "(0, 1]");
+        }
+        if !(self.max_edge_angle_deg > 0.0 && self.max_edge_angle_deg <= 90.0) {
+            return bad("max_edge_angle_deg", f(self.max_edge_angle_deg), "(0, 90]");
+        }
+        if !(1..=64).contains(&self.max_downscale) {
+            return bad("max_downscale", self.max_downscale as f64, "1..=64");
+        }
+        if !(1..=50).contains(&s.half_window) {
+            return bad("subpix.half_window", s.half_window as f64, "1..=50");
+        }
+        if !(1..=1000).contains(&s.max_iterations) {
+            return bad(
+                "subpix.max_iterations",
+                f64::from(s.max_iterations),
+                "1..=1000",
+            );
+        }
+        if !(s.epsilon_px > 0.0 && s.epsilon_px.is_finite()) {
+            return bad(
+                "subpix.epsilon_px",
+                f(s.epsilon_px),
+                "a positive finite step",
+            );
+        }
+        Ok(())
+    }
+}
+
 impl Default for DetectParams {
     fn default() -> Self {
         DetectParams {
@@ -165,6 +226,15 @@ pub enum DetectError {
         /// Corners expected.
         expected: usize,
     },
+    /// A detection parameter outside its range ([`DetectParams::check`]).
+    BadParameter {
+        /// The field (`subpix.half_window` for the sub-pixel window).
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The range it must lie in.
+        allowed: &'static str,
+    },
 }
 
 impl fmt::Display for DetectError {
@@ -192,6 +262,14 @@ impl fmt::Display for DetectError {
             DetectError::Partial { found, expected } => write!(
                 f,
                 "only {found} of {expected} corners found (board cut off, occluded or blurred)"
+            ),
+            DetectError::BadParameter {
+                name,
+                value,
+                allowed,
+            } => write!(
+                f,
+                "detection parameter {name} = {value} is outside {allowed}"
             ),
         }
     }
@@ -929,6 +1007,7 @@ pub fn detect(
     if pattern.cols < 2 || pattern.rows < 2 {
         return Err(DetectError::InvalidPattern(pattern));
     }
+    p.check()?;
     if img.data.len() != img.width.saturating_mul(img.height) {
         return Err(DetectError::TooSmall {
             width: img.width,
@@ -1125,4 +1204,39 @@ pub fn detect_file(
     detect(&g, pattern, p)
         .map(|c| (c, (g.width, g.height)))
         .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn detection_parameters_outside_their_range_are_refused_before_any_work() {
+        let img = Gray {
+            width: 64,
+            height: 48,
+            data: vec![128.0; 64 * 48],
+        };
+        let pat = Pattern { cols: 9, rows: 6 };
+        let mut p = DetectParams::default();
+        assert!(p.check().is_ok());
+        p.subpix.half_window = 100_000;
+        let e = detect(&img, pat, &p).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                DetectError::BadParameter {
+                    name: "subpix.half_window",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let mut p = DetectParams::default();
+        for sigma in [1e9, 0.0, f32::NAN] {
+            p.blur_sigma_px = sigma;
+            let e = p.check().unwrap_err().to_string();
+            assert!(e.contains("blur_sigma_px") && e.contains("(0, 20]"), "{e}");
+        }
+    }
 }

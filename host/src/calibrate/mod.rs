@@ -262,6 +262,24 @@ fn run_images(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> 
         },
         ..Default::default()
     };
+    if let Err(gesticam_calib::chessboard::DetectError::BadParameter {
+        name,
+        value,
+        allowed,
+    }) = dp.check()
+    {
+        let flag = match name {
+            "blur_sigma_px" => "--blur-sigma",
+            "ring_radius_px" => "--ring-radius",
+            "min_contrast" => "--min-contrast",
+            "max_downscale" => "--max-downscale",
+            "subpix.half_window" => "--subpix-half-window",
+            "subpix.max_iterations" => "--subpix-iterations",
+            "subpix.epsilon_px" => "--subpix-epsilon",
+            other => other,
+        };
+        bail!("{flag} {value} is outside {allowed}");
+    }
     let lp = expand(&a.left, "--left")?;
     let rp = expand(&a.right, "--right")?;
     if !rp.is_empty() && rp.len() != lp.len() {
