@@ -19,6 +19,30 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// Writes several files all or none: every file goes to its `<path>.writing` sibling first,
+/// and only when all are written do they replace their paths. A failed write leaves every
+/// existing path as it was.
+pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
+    let tmp = |p: &Path| {
+        let mut name = p.file_name().unwrap_or_default().to_os_string();
+        name.push(".writing");
+        p.with_file_name(name)
+    };
+    for (k, (p, bytes)) in files.iter().enumerate() {
+        if let Err(e) = std::fs::write(tmp(p), bytes) {
+            for (q, _) in &files[..=k] {
+                let _ = std::fs::remove_file(tmp(q));
+            }
+            return Err(e)
+                .with_context(|| format!("cannot write {} (no output was changed)", p.display()));
+        }
+    }
+    for (p, _) in files {
+        std::fs::rename(tmp(p), p).with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    Ok(())
+}
+
 /// The path as the file system resolves it (its folder canonicalised when the file does not
 /// exist yet), for comparing two names of one file.
 fn resolved(p: &Path) -> PathBuf {
@@ -89,6 +113,26 @@ mod tests {
         assert!(e.contains("--events and --scores"), "{e}");
         refuse_clashes(&[("--out", &d.join("m.bin"))], &[("--table", &table)]).unwrap();
         assert_eq!(std::fs::read(&table).unwrap(), b"rows");
+    }
+
+    #[test]
+    fn several_files_are_written_all_or_none() {
+        let d = tmp("all");
+        let (a, b) = (d.join("rig.toml"), d.join("rig.bin"));
+        write_all_atomic(&[(&a, b"old a"), (&b, b"old b")]).unwrap();
+        // the second cannot be written: the first is not replaced either
+        std::fs::create_dir_all(d.join("rig.bin.writing")).unwrap();
+        let e = format!(
+            "{:#}",
+            write_all_atomic(&[(&a, b"new a"), (&b, b"new b")]).unwrap_err()
+        );
+        assert!(
+            e.contains("rig.bin") && e.contains("no output was changed"),
+            "{e}"
+        );
+        assert_eq!(std::fs::read(&a).unwrap(), b"old a");
+        assert_eq!(std::fs::read(&b).unwrap(), b"old b");
+        assert!(!d.join("rig.toml.writing").exists());
     }
 
     #[test]

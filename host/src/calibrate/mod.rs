@@ -450,23 +450,51 @@ fn run_points(a: &CalibrateArgs, opts: &CalibOptions, sopts: &StereoOptions) -> 
     })
 }
 
+/// The requested outputs as `(flag, path)`.
+fn outputs(a: &CalibrateArgs) -> Vec<(&'static str, &Path)> {
+    [
+        ("--out", &a.out),
+        ("--blob", &a.blob),
+        ("--export-opencv", &a.export_opencv),
+    ]
+    .into_iter()
+    .filter_map(|(f, p)| p.as_deref().map(|p| (f, p)))
+    .collect()
+}
+
+/// Writes the rig file, blob and OpenCV YAML asked for, all or none.
 fn write_outputs(a: &CalibrateArgs, rig: &StereoRig) -> Result<()> {
+    let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
     if let Some(p) = &a.out {
-        rig_file::save_toml(p, rig)?;
+        let text = rig_file::to_toml(rig).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+        files.push((p, text.into_bytes()));
     }
     if let Some(p) = &a.blob {
-        rig_file::save_blob(p, rig)?;
+        files.push((
+            p,
+            rig_file::to_blob(rig).map_err(|e| anyhow!("{}: {e}", p.display()))?,
+        ));
     }
     if let Some(p) = &a.export_opencv {
-        std::fs::write(p, opencv_yaml::to_yaml(&OpenCvStereo::from_rig(rig)))
-            .with_context(|| format!("writing {}", p.display()))?;
+        let yaml = opencv_yaml::to_yaml(&OpenCvStereo::from_rig(rig));
+        files.push((p, yaml.into_bytes()));
     }
-    Ok(())
+    let refs: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (*p, b.as_slice())).collect();
+    crate::output::write_all_atomic(&refs)
 }
 
 /// Runs a calibration (or an import) and writes the requested files; returns the outcome for
 /// the reports (`None` for an import). Prints nothing but warnings for images left out.
 pub fn execute(a: &CalibrateArgs) -> Result<Option<Outcome>> {
+    let mut inputs: Vec<(&str, &Path)> = Vec::new();
+    inputs.extend(a.points.as_deref().map(|p| ("--points", p)));
+    inputs.extend(a.points_right.as_deref().map(|p| ("--points-right", p)));
+    inputs.extend(
+        a.import_opencv
+            .iter()
+            .map(|p| ("--import-opencv", p.as_path())),
+    );
+    crate::output::refuse_clashes(&outputs(a), &inputs)?;
     if !a.import_opencv.is_empty() {
         let size = parse_size(
             a.image_size
