@@ -847,32 +847,9 @@ mod tests {
 #[cfg(test)]
 mod fit_tests {
     use super::*;
-    use crate::camera::{Camera, Distortion, Extrinsics, Intrinsics};
-    use crate::math::Mat3;
 
     fn rig() -> StereoRig {
-        let k = Intrinsics {
-            fx: 268.0,
-            fy: 268.0,
-            cx: 160.0,
-            cy: 120.0,
-            skew: 0.0,
-            distortion: Distortion::default(),
-            width: 320,
-            height: 240,
-        };
-        StereoRig {
-            left: Camera::new(k, Extrinsics::IDENTITY).unwrap(),
-            right: Camera::new(
-                k,
-                Extrinsics {
-                    rotation: Mat3::IDENTITY,
-                    translation_mm: Vec3::new(-100.0, 0.0, 0.0),
-                },
-            )
-            .unwrap(),
-            left_height_above_floor_mm: 1000.0,
-        }
+        crate::camera::parallel_test_rig(1000.0)
     }
 
     #[test]

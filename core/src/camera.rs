@@ -608,6 +608,34 @@ impl StereoRig {
     }
 }
 
+/// A test rig: two identical 320x240 pinhole cameras (f = 268 px, no distortion), the right
+/// one 100 mm to the left camera's right, the left one `floor_mm` above the floor.
+#[cfg(test)]
+pub(crate) fn parallel_test_rig(floor_mm: f32) -> StereoRig {
+    let k = Intrinsics {
+        fx: 268.0,
+        fy: 268.0,
+        cx: 160.0,
+        cy: 120.0,
+        skew: 0.0,
+        distortion: Distortion::default(),
+        width: 320,
+        height: 240,
+    };
+    StereoRig {
+        left: Camera::new(k, Extrinsics::IDENTITY).unwrap(),
+        right: Camera::new(
+            k,
+            Extrinsics {
+                rotation: Mat3::IDENTITY,
+                translation_mm: Vec3::new(-100.0, 0.0, 0.0),
+            },
+        )
+        .unwrap(),
+        left_height_above_floor_mm: floor_mm,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

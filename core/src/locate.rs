@@ -111,6 +111,14 @@ pub struct LocateParams {
     pub refine_px: u32,
 }
 
+impl LocateParams {
+    /// A hypothesis counts once it has lived [`LocateParams::min_age`] frames and is supported
+    /// this frame.
+    fn ripe(&self, h: &Hypothesis) -> bool {
+        h.age >= self.min_age && h.unsupported == 0
+    }
+}
+
 impl Default for LocateParams {
     fn default() -> Self {
         LocateParams {
@@ -213,7 +221,7 @@ fn assign(hyps: &[Hypothesis], prev: [u32; 3], p: &LocateParams) -> [Option<Hypo
             *o = by_id(id);
         }
     }
-    let ripe = |h: &&Hypothesis| h.age >= p.min_age && h.unsupported == 0;
+    let ripe = |h: &&Hypothesis| p.ripe(h);
     if out[0].is_none() {
         // a new head: the highest ripe hypothesis, once there are enough of them
         if hyps.iter().filter(ripe).count() < p.min_hypotheses as usize {
@@ -451,7 +459,7 @@ impl Locator {
         yaw_hint_rad: f32,
     ) -> Located {
         let p = self.params;
-        let ripe = |h: &&Hypothesis| h.age >= p.min_age && h.unsupported == 0;
+        let ripe = |h: &&Hypothesis| p.ripe(h);
         // candidate pairs, nearest rays first
         let mut pairs: heapless::Vec<(f32, usize, usize, Vec3), 64> = heapless::Vec::new();
         for (i, a) in left.iter().enumerate().filter(|(_, h)| ripe(h)) {
@@ -820,36 +828,13 @@ mod tests {
     use super::*;
     use crate::blobs::Ellipse;
     use crate::body::BodyFrame;
-    use crate::camera::{Camera, Distortion, Extrinsics, Intrinsics};
-    use crate::math::Mat3;
     use rand_core::SeedableRng;
 
     const W: u16 = 320;
     const H: u16 = 240;
 
     fn rig() -> StereoRig {
-        let k = Intrinsics {
-            fx: 268.0,
-            fy: 268.0,
-            cx: 160.0,
-            cy: 120.0,
-            skew: 0.0,
-            distortion: Distortion::default(),
-            width: W,
-            height: H,
-        };
-        StereoRig {
-            left: Camera::new(k, Extrinsics::IDENTITY).unwrap(),
-            right: Camera::new(
-                k,
-                Extrinsics {
-                    rotation: Mat3::IDENTITY,
-                    translation_mm: Vec3::new(-100.0, 0.0, 0.0),
-                },
-            )
-            .unwrap(),
-            left_height_above_floor_mm: 1100.0,
-        }
+        crate::camera::parallel_test_rig(1100.0)
     }
 
     fn hyp(id: u32, px: [f32; 2], sd: f32) -> Hypothesis {

@@ -143,10 +143,7 @@ pub fn handle(a: &Args) -> Result<()> {
         } => {
             let scene = crate::tracker::scenes::Scene::open(scenes)?;
             let params = crate::track_cmd::load_tracker_params(tracker_config.as_deref())?;
-            let table = skin_table
-                .clone()
-                .unwrap_or_else(crate::track_cmd::default_skin_table);
-            let sm = crate::frontend::skin::train(&crate::frontend::skin::load_table(&table)?);
+            let sm = crate::track_cmd::skin_model(skin_table.as_deref())?;
             let model = match model {
                 Some(p) => Some(crate::run_cmd::camera_model(p)?),
                 None => None,

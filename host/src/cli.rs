@@ -1,4 +1,5 @@
-//! What every `gesticam` subcommand shares: how the process ends on a closed pipe.
+//! What every `gesticam` subcommand shares: how the process ends on a closed pipe, and the
+//! parsing of values several flags take.
 
 /// Exit status when the reader of our standard output went away (128 + SIGPIPE, as a shell
 /// reports a command ended by a broken pipe).
@@ -21,4 +22,23 @@ pub fn quiet_on_broken_pipe() {
         }
         report(info)
     }));
+}
+
+/// Parses a `WIDTHxHEIGHT` image size given to `flag` (sides 1 to 65535).
+pub fn parse_size(flag: &str, s: &str) -> anyhow::Result<[u16; 2]> {
+    use anyhow::Context;
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("{flag} {s:?} is not WIDTHxHEIGHT, e.g. 320x240"))?;
+    let side = |v: &str, what: &str| -> anyhow::Result<u16> {
+        let n: u16 = v
+            .trim()
+            .parse()
+            .with_context(|| format!("{flag} {s:?}: the {what} is not a number 1..=65535"))?;
+        if n == 0 {
+            anyhow::bail!("{flag} {s:?}: sides must be 1..=65535");
+        }
+        Ok(n)
+    };
+    Ok([side(w, "width")?, side(h, "height")?])
 }

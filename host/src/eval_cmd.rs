@@ -122,20 +122,10 @@ pub fn handle(a: &Args) -> Result<()> {
     let model = Model::load(&a.model)?;
     let seqs = match (&a.msrc12, &a.scenes) {
         (_, Some(dir)) => {
-            if model.manifest.features != crate::recognition::train::FeatureSet::Camera {
-                anyhow::bail!(
-                    "{}: the model reads {:?} features, which no camera gives; train it with --features camera",
-                    a.model.display(),
-                    model.manifest.features
-                );
-            }
+            crate::run_cmd::require_camera(&model, &a.model)?;
             let scene = crate::tracker::scenes::Scene::open(dir)?;
             let params = crate::track_cmd::load_tracker_params(a.tracker_config.as_deref())?;
-            let table = a
-                .skin_table
-                .clone()
-                .unwrap_or_else(crate::track_cmd::default_skin_table);
-            let sm = crate::frontend::skin::train(&crate::frontend::skin::load_table(&table)?);
+            let sm = crate::track_cmd::skin_model(a.skin_table.as_deref())?;
             crate::tracker::recognize::scene_sequences(
                 &scene,
                 crate::frontend::background::ModelKind::Board,

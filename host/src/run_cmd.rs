@@ -6,7 +6,7 @@
 use crate::recognition::features::{GESTURE_NAMES, gesture_name};
 use crate::recognition::model::Model;
 use crate::recognition::train::FeatureSet;
-use crate::track_cmd::{default_skin_table, load_tracker_params};
+use crate::track_cmd::{load_tracker_params, skin_model};
 use crate::tracker::eval::{draw_pose, packed, with_tracker};
 use crate::tracker::scenes::open_pair;
 use anyhow::{Context, Result, anyhow, bail};
@@ -58,9 +58,8 @@ struct EventLine<'a> {
     score: f32,
 }
 
-/// Loads a model and refuses one of another feature set than the camera's.
-pub fn camera_model(path: &std::path::Path) -> Result<Model> {
-    let model = Model::load(path)?;
+/// Refuses a model (read from `path`) of another feature set than the camera's.
+pub fn require_camera(model: &Model, path: &std::path::Path) -> Result<()> {
     if model.manifest.features != FeatureSet::Camera {
         bail!(
             "{}: the model reads {:?} features, which no camera gives; train it with --features camera",
@@ -68,6 +67,13 @@ pub fn camera_model(path: &std::path::Path) -> Result<Model> {
             model.manifest.features
         );
     }
+    Ok(())
+}
+
+/// Loads a model and refuses one of another feature set than the camera's.
+pub fn camera_model(path: &std::path::Path) -> Result<Model> {
+    let model = Model::load(path)?;
+    require_camera(&model, path)?;
     Ok(model)
 }
 
@@ -77,8 +83,7 @@ pub fn handle(a: &Args) -> Result<()> {
     let rig = crate::synth::load_rig(&a.rig)?;
     let (mut l, mut r) = open_pair(&a.left, &a.right, &rig)?;
     let params = load_tracker_params(a.tracker_config.as_deref())?;
-    let table = a.skin_table.clone().unwrap_or_else(default_skin_table);
-    let sm = crate::frontend::skin::train(&crate::frontend::skin::load_table(&table)?);
+    let sm = skin_model(a.skin_table.as_deref())?;
     let mut events = match &a.events {
         Some(p) => Some(std::io::BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("cannot create {}", p.display()))?,

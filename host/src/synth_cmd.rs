@@ -4,7 +4,7 @@
 
 use crate::synth::settings::{
     BackgroundSource, DropMode, MotionSource, SceneSettings, Sleeves, parse_drops,
-    parse_light_steps, parse_size, parse_triple,
+    parse_light_steps, parse_triple,
 };
 use crate::synth::{BUNDLED_RIG, render_scene};
 use anyhow::{Result, bail};
@@ -134,7 +134,7 @@ impl Args {
         let s = SceneSettings {
             motion,
             rig: self.rig.clone(),
-            size: parse_size(&self.size)?,
+            size: crate::cli::parse_size("--size", &self.size)?,
             camera_offset_mm: parse_triple(&self.camera_offset_mm, "--camera-offset-mm")?,
             camera_rotation_deg: parse_triple(&self.camera_rotation_deg, "--camera-rotation-deg")?,
             background,

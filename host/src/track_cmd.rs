@@ -118,33 +118,37 @@ pub fn default_skin_table() -> PathBuf {
     crate::data::data_root().join("skin/uci-skin-nonskin-dev.txt")
 }
 
-/// Reads front-end parameters (any subset; the rest default).
-pub fn load_frontend_params(path: Option<&std::path::Path>) -> Result<FrontEndParams> {
+/// Reads a TOML of parameters (any subset; the rest default), or the defaults without a file.
+fn read_params<T: serde::de::DeserializeOwned + Default>(
+    path: Option<&std::path::Path>,
+) -> Result<T> {
     let Some(p) = path else {
-        return Ok(FrontEndParams::default());
+        return Ok(T::default());
     };
     let text = std::fs::read_to_string(p)
         .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?;
     toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
 }
 
+/// Reads front-end parameters (any subset; the rest default).
+pub fn load_frontend_params(path: Option<&std::path::Path>) -> Result<FrontEndParams> {
+    read_params(path)
+}
+
 /// Reads tracker parameters (any subset; the rest default).
 pub fn load_tracker_params(path: Option<&std::path::Path>) -> Result<TrackerParams> {
-    let Some(p) = path else {
-        return Ok(TrackerParams::default());
-    };
-    let text = std::fs::read_to_string(p)
-        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?;
-    let t: TrackerParams =
-        toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
-    t.arms
-        .validate()
-        .map_err(|e| anyhow::anyhow!("{}: [arms]: {e}", p.display()))?;
+    let t: TrackerParams = read_params(path)?;
+    if let Some(p) = path {
+        t.arms
+            .validate()
+            .map_err(|e| anyhow::anyhow!("{}: [arms]: {e}", p.display()))?;
+    }
     Ok(t)
 }
 
-fn skin_model(table: &Option<PathBuf>) -> Result<gesticam_core::skin::SkinModel> {
-    let table = table.clone().unwrap_or_else(default_skin_table);
+/// The skin model trained on `table` (default: [`default_skin_table`]).
+pub fn skin_model(table: Option<&std::path::Path>) -> Result<gesticam_core::skin::SkinModel> {
+    let table = table.map_or_else(default_skin_table, std::path::Path::to_path_buf);
     Ok(skin::train(&skin::load_table(&table)?))
 }
 
@@ -164,7 +168,7 @@ pub fn handle(a: &Args) -> Result<()> {
             let rig = crate::synth::load_rig(rig)?;
             let (mut l, mut r) = crate::tracker::scenes::open_pair(left, right, &rig)?;
             let params = load_tracker_params(config.as_deref())?;
-            let sm = skin_model(skin_table)?;
+            let sm = skin_model(skin_table.as_deref())?;
             crate::tracker::eval::run_to_files(
                 &rig,
                 &mut l,
@@ -186,7 +190,7 @@ pub fn handle(a: &Args) -> Result<()> {
         } => {
             let scene = Scene::open(scenes)?;
             let params = load_tracker_params(config.as_deref())?;
-            let sm = skin_model(skin_table)?;
+            let sm = skin_model(skin_table.as_deref())?;
             let seqs = crate::tracker::recognize::scene_sequences(
                 &scene,
                 ModelKind::Board,
@@ -240,7 +244,7 @@ pub fn handle(a: &Args) -> Result<()> {
         } => {
             let scene = Scene::open(scenes)?;
             let params = load_tracker_params(config.as_deref())?;
-            let sm = skin_model(skin_table)?;
+            let sm = skin_model(skin_table.as_deref())?;
             let r = crate::tracker::eval::eval(&scene, *model, &sm, &params, !json)?;
             if *json {
                 println!("{}", serde_json::to_string_pretty(&r)?);
@@ -293,8 +297,7 @@ pub fn handle(a: &Args) -> Result<()> {
             json,
         } => {
             let scene = Scene::open(scenes)?;
-            let table = skin_table.clone().unwrap_or_else(default_skin_table);
-            let sm = skin::train(&skin::load_table(&table)?);
+            let sm = skin_model(skin_table.as_deref())?;
             let params = load_frontend_params(config.as_deref())?;
             let r = frontend_eval::eval(&scene, *model, &sm, &params, !json, draw.as_deref())?;
             if *json {

@@ -12,7 +12,7 @@
 //! (see [`report_json`]); otherwise a report like Bouguet's toolbox prints. Every failure is one
 //! line naming the file and what is wrong.
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Result, anyhow, bail};
 use clap::Args;
 use gesticam_calib::chessboard::{DetectParams, Pattern};
 use gesticam_calib::lm::LmParams;
@@ -122,21 +122,8 @@ pub struct CalibrateArgs {
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32)> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| anyhow!("--image-size {s:?} is not WIDTHxHEIGHT, e.g. 640x480"))?;
-    let w: u32 = w
-        .trim()
-        .parse()
-        .with_context(|| format!("--image-size {s:?}"))?;
-    let h: u32 = h
-        .trim()
-        .parse()
-        .with_context(|| format!("--image-size {s:?}"))?;
-    if w == 0 || h == 0 || w > u16::MAX as u32 || h > u16::MAX as u32 {
-        bail!("--image-size {s:?}: sides must be 1..=65535");
-    }
-    Ok((w, h))
+    let [w, h] = crate::cli::parse_size("--image-size", s)?;
+    Ok((w.into(), h.into()))
 }
 
 /// Parses `--distortion`: which of `[k1, k2, p1, p2, k3]` are estimated.

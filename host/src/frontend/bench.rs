@@ -16,6 +16,27 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+/// Runs one of the peer's scripts (`host/scripts/NAME`) with `args` and reads the one JSON
+/// object it prints; a failing script is an error carrying its stderr.
+pub fn peer_script(python: &str, name: &str, args: &[String]) -> Result<serde_json::Value> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scripts")
+        .join(name);
+    let out = Command::new(python)
+        .arg(&script)
+        .args(args)
+        .output()
+        .with_context(|| format!("cannot run {python} {}", script.display()))?;
+    if !out.status.success() {
+        bail!(
+            "{}: {}",
+            script.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    serde_json::from_slice(&out.stdout).with_context(|| format!("{} output", script.display()))
+}
+
 /// One side's result.
 #[derive(Clone, Debug, Serialize)]
 pub struct Side {
@@ -68,7 +89,6 @@ pub fn background(
     }
     let raw = std::env::temp_dir().join(format!("gesticam-bench-{}.rgb", std::process::id()));
     std::fs::write(&raw, &rgb_all).with_context(|| format!("cannot write {}", raw.display()))?;
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/mog2_bench.py");
     let pixels = (frames * w as usize * h as usize) as f64;
     let kinds = [ModelKind::Host, ModelKind::Host5, ModelKind::Board];
     let mut best: Vec<Option<Side>> = vec![None; kinds.len() + 1];
@@ -110,23 +130,19 @@ pub fn background(
                 best[i] = Some(side);
             }
         }
-        let out = Command::new(python)
-            .arg(&script)
-            .arg(&raw)
-            .args([frames.to_string(), h.to_string(), w.to_string()])
-            .arg(groundtruth)
-            .args([range.0.to_string(), range.1.to_string()])
-            .output()
-            .with_context(|| format!("cannot run {python} {}", script.display()))?;
-        if !out.status.success() {
-            bail!(
-                "{}: {}",
-                script.display(),
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        let v: serde_json::Value =
-            serde_json::from_slice(&out.stdout).context("MOG2 script output")?;
+        let v = peer_script(
+            python,
+            "mog2_bench.py",
+            &[
+                raw.display().to_string(),
+                frames.to_string(),
+                h.to_string(),
+                w.to_string(),
+                groundtruth.display().to_string(),
+                range.0.to_string(),
+                range.1.to_string(),
+            ],
+        )?;
         let side = Side {
             name: format!("OpenCV {} MOG2", v["opencv"].as_str().unwrap_or("?")),
             bytes_per_pixel: 5 * 5 * 4,
@@ -182,7 +198,6 @@ pub fn blobs(
     let mut comps = 0u64;
     let raw = std::env::temp_dir().join(format!("gesticam-cc-{}.raw", std::process::id()));
     std::fs::write(&raw, &masks).with_context(|| format!("cannot write {}", raw.display()))?;
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/cc_bench.py");
     let mut cv_best = f64::INFINITY;
     let (mut cv_comps, mut cv_version) = (0u64, String::new());
     for _ in 0..repeat.max(1) {
@@ -198,20 +213,16 @@ pub fn blobs(
             comps += (out.list.len() as u32 + out.dropped) as u64;
         }
         best = best.min(t.as_nanos() as f64 / masks.len() as f64);
-        let o = Command::new(python)
-            .arg(&script)
-            .arg(&raw)
-            .args([(masks.len() / n).to_string(), h.to_string(), w.to_string()])
-            .output()
-            .with_context(|| format!("cannot run {python} {}", script.display()))?;
-        if !o.status.success() {
-            bail!(
-                "{}: {}",
-                script.display(),
-                String::from_utf8_lossy(&o.stderr)
-            );
-        }
-        let v: serde_json::Value = serde_json::from_slice(&o.stdout).context("cc script output")?;
+        let v = peer_script(
+            python,
+            "cc_bench.py",
+            &[
+                raw.display().to_string(),
+                (masks.len() / n).to_string(),
+                h.to_string(),
+                w.to_string(),
+            ],
+        )?;
         cv_best = cv_best.min(v["ns_per_pixel"].as_f64().unwrap_or(f64::NAN));
         cv_comps = v["components"].as_u64().unwrap_or(0);
         cv_version = v["opencv"].as_str().unwrap_or("?").to_string();

@@ -81,20 +81,9 @@ pub fn camera_sequence(
 ) -> Sequence {
     let floor = floor_y(frames).unwrap_or(1000.0);
     let joints = frames.iter().map(|f| {
-        f.skeleton.as_ref().map(|s| {
-            [
-                joint::HEAD,
-                joint::SHOULDER_L,
-                joint::SHOULDER_R,
-                joint::ELBOW_L,
-                joint::ELBOW_R,
-                joint::WRIST_L,
-                joint::WRIST_R,
-                joint::HAND_L,
-                joint::HAND_R,
-            ]
-            .map(|k| world(s[k]))
-        })
+        f.skeleton
+            .as_ref()
+            .map(|s| joint::TRACKED.map(|k| world(s[k])))
     });
     Sequence {
         name,

@@ -55,13 +55,11 @@ pub fn load_msrc12_as(csv: &Path, tags: Option<&Path>, camera: bool) -> Result<S
     let frames = msrc12::load_csv(csv)?;
     let mut tf = Vec::new();
     if let Some(t) = tags {
-        for tag in msrc12::load_tagstream(t)? {
-            if let Some(i) = msrc12::nearest_frame(&frames, tag.time) {
-                tf.push(TagFrame {
-                    frame: i,
-                    gesture: tag.gesture - 1,
-                });
-            }
+        for (frame, g) in msrc12::load_tag_frames(&frames, t)? {
+            tf.push(TagFrame {
+                frame,
+                gesture: g - 1,
+            });
         }
     }
     let name = csv

@@ -282,8 +282,8 @@ impl RunningLength {
 /// measured where the Kinect skeleton measures it best, on the frames so far where both limbs
 /// hang straight (bent less than 25°, each joint below the one before); before the first such
 /// frame it is the mean over every frame so far. Raised or forward arms are foreshortened in
-/// the skeleton, so a mean over every frame would depend on the gesture being made
-/// (docs/rounds/round-12.md). Causal: frame `t` uses frames `≤ t`.
+/// the skeleton, so a mean over every frame would depend on the gesture being made. Causal:
+/// frame `t` uses frames `≤ t`.
 pub fn skeleton_features(frames: &[Frame]) -> (Vec<Option<[f32; FULL]>>, Vec<[f32; 2]>) {
     let mut out = Vec::with_capacity(frames.len());
     let mut scale = Vec::with_capacity(frames.len());

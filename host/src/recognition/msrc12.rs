@@ -41,6 +41,11 @@ pub mod joint {
     pub const WRIST_R: usize = 10;
     /// Right hand.
     pub const HAND_R: usize = 11;
+    /// The joints a stereo tracker sees, in the order of the camera features' joints and the
+    /// simulator's truth: head, shoulders, elbows, wrists, hands (left first).
+    pub const TRACKED: [usize; 9] = [
+        HEAD, SHOULDER_L, SHOULDER_R, ELBOW_L, ELBOW_R, WRIST_L, WRIST_R, HAND_L, HAND_R,
+    ];
 }
 
 /// An error reading an MSRC-12 file, naming the file and the line.
@@ -227,6 +232,15 @@ pub fn parse_tagstream(reader: impl Read, path: &Path) -> Result<Vec<Tag>, LoadE
 /// Loads a `.tagstream` file.
 pub fn load_tagstream(path: &Path) -> Result<Vec<Tag>, LoadError> {
     parse_tagstream(open(path)?, path)
+}
+
+/// A tagstream's action points as `(frame index, gesture number 1..=12)`, each at the frame
+/// of `frames` nearest its time (a tag with no frame near it is left out).
+pub fn load_tag_frames(frames: &[Frame], path: &Path) -> Result<Vec<(usize, u8)>, LoadError> {
+    Ok(load_tagstream(path)?
+        .into_iter()
+        .filter_map(|t| nearest_frame(frames, t.time).map(|i| (i, t.gesture)))
+        .collect())
 }
 
 /// The index of the frame whose timestamp is nearest `time` (ties to the earlier frame).

@@ -54,17 +54,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The Kinect joints the truth files carry, in [`output::JOINT_NAMES`]' order.
-const TRUTH_KINECT: [usize; 9] = [
-    joint::HEAD,
-    joint::SHOULDER_L,
-    joint::SHOULDER_R,
-    joint::ELBOW_L,
-    joint::ELBOW_R,
-    joint::WRIST_L,
-    joint::WRIST_R,
-    joint::HAND_L,
-    joint::HAND_R,
-];
+const TRUTH_KINECT: [usize; 9] = joint::TRACKED;
 
 /// The `--rig` value naming the bundled rig: `host/config/rig.toml`, calibrated by `gesticam
 /// calibrate` from Bouguet's 13 stereo chessboard pairs (../shared/data/calib/opencv-stereo,

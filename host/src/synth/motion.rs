@@ -137,13 +137,11 @@ fn load_msrc12(
             let frames = msrc12::load_csv(csv)?;
             let mut mt = Vec::new();
             if let Some(t) = tags {
-                for tag in msrc12::load_tagstream(t)? {
-                    if let Some(i) = msrc12::nearest_frame(&frames, tag.time) {
-                        mt.push(MotionTag {
-                            frame: i,
-                            gesture: format!("G{}", tag.gesture),
-                        });
-                    }
+                for (frame, g) in msrc12::load_tag_frames(&frames, t)? {
+                    mt.push(MotionTag {
+                        frame,
+                        gesture: format!("G{g}"),
+                    });
                 }
             }
             let name = csv

@@ -242,21 +242,6 @@ pub fn parse_triple(s: &str, what: &str) -> Result<[f32; 3]> {
     Ok(out)
 }
 
-/// Parses `WIDTHxHEIGHT`.
-pub fn parse_size(s: &str) -> Result<[u16; 2]> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .with_context(|| format!("--size {s:?}: expected WIDTHxHEIGHT, e.g. 320x240"))?;
-    Ok([
-        w.trim()
-            .parse()
-            .with_context(|| format!("--size {s:?}: width"))?,
-        h.trim()
-            .parse()
-            .with_context(|| format!("--size {s:?}: height"))?,
-    ])
-}
-
 /// Parses `START:COUNT,START:COUNT,…`.
 pub fn parse_drops(s: &str) -> Result<Vec<[u32; 2]>> {
     s.split(',')

@@ -12,14 +12,14 @@ use super::eval::{packed, run_stream_frames};
 use super::frontend_eval::OwnedBuffers;
 use super::recognize::TrackedFeatures;
 use super::scenes::Scene;
+use crate::frontend::bench::peer_script;
 use crate::recognition::model::Model;
 use anyhow::{Context, Result, anyhow, bail};
 use gesticam_core::pipeline::frontend::FrontEnd;
 use gesticam_core::pipeline::tracker::TrackerParams;
 use gesticam_core::skin::SkinModel;
 use serde::Serialize;
-use std::path::Path;
-use std::process::Command;
+
 use std::time::Instant;
 
 /// ms per stereo frame of each part (the fastest of the runs).
@@ -95,9 +95,9 @@ pub fn pipeline(
     }
     let raw = std::env::temp_dir().join(format!("gesticam-pipeline-{}.rgb", std::process::id()));
     std::fs::write(&raw, &rgb).with_context(|| format!("cannot write {}", raw.display()))?;
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/mog2_pair_bench.py");
     let n = frames.max(1) as f64;
-    let mut best = [f64::INFINITY; 4];
+    // fastest front ends, tracker, recognition
+    let mut best = [f64::INFINITY; 3];
     let (mut cv_best, mut version) = (f64::INFINITY, String::new());
     for _ in 0..repeat.max(1) {
         // the front ends alone
@@ -133,34 +133,29 @@ pub fn pipeline(
             })?;
             best[2] = best[2].min(t0.elapsed().as_secs_f64() * 1e3 / n);
         }
-        let out = Command::new(python)
-            .arg(&script)
-            .arg(&raw)
-            .args([frames.to_string(), h.to_string(), w.to_string()])
-            .output()
-            .with_context(|| format!("cannot run {python} {}", script.display()))?;
-        if !out.status.success() {
-            bail!(
-                "{}: {}",
-                script.display(),
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        let v: serde_json::Value =
-            serde_json::from_slice(&out.stdout).context("MOG2 script output")?;
+        let v = peer_script(
+            python,
+            "mog2_pair_bench.py",
+            &[
+                raw.display().to_string(),
+                frames.to_string(),
+                h.to_string(),
+                w.to_string(),
+            ],
+        )?;
         cv_best = cv_best.min(v["ms_per_stereo_frame"].as_f64().unwrap_or(f64::NAN));
         version = v["opencv"].as_str().unwrap_or("?").to_string();
     }
     std::fs::remove_file(&raw).ok();
-    let recognition = if model.is_some() { best[2] } else { f64::NAN };
+    let recognition = model.map(|_| best[2]);
     Ok(PipelineBench {
         frames,
         width: w,
         height: h,
         frontends_ms: best[0],
         tracker_ms: best[1],
-        recognition_ms: recognition,
-        pipeline_ms: best[1] + if model.is_some() { best[2] } else { 0.0 },
+        recognition_ms: recognition.unwrap_or(f64::NAN),
+        pipeline_ms: best[1] + recognition.unwrap_or(0.0),
         opencv_mog2_ms: cv_best,
         opencv: version,
     })

@@ -456,29 +456,6 @@ fn tracker_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::
     Ok(())
 }
 
-/// A seeded random camera-feature network (as [`random_board_net`], 200 inputs).
-fn random_camera_net(rng: &mut Pcg32) -> Box<recog::CameraNet> {
-    let mut m = Box::new(recog::CameraNet::ZERO);
-    let a1 = 3.0 * 2.4 / (recog::CAMERA_INPUT as f32 + 1.0);
-    m.l1.weight
-        .iter_mut()
-        .flatten()
-        .chain(m.l1.bias.iter_mut())
-        .for_each(|w| *w = uniform(rng, -a1, a1) * 4.0);
-    m.l2.weight
-        .iter_mut()
-        .flatten()
-        .chain(m.l2.bias.iter_mut())
-        .for_each(|w| *w = uniform(rng, -0.4, 0.4));
-    m.out
-        .weight
-        .iter_mut()
-        .flatten()
-        .chain(m.out.bias.iter_mut())
-        .for_each(|w| *w = uniform(rng, -0.5, 0.5));
-    m
-}
-
 /// The roles of the `pipeline` vectors' networks.
 pub const PIPELINE_ROLES: [Role; 3] = [
     Role::Gesture {
@@ -497,7 +474,7 @@ pub fn pipeline_nets() -> Vec<Box<recog::CameraNet>> {
     let mut rng = Pcg32::seed_from_u64(30);
     PIPELINE_ROLES
         .iter()
-        .map(|_| random_camera_net(&mut rng))
+        .map(|_| random_net::<{ recog::CAMERA_INPUT }>(&mut rng))
         .collect()
 }
 
@@ -565,11 +542,11 @@ fn pipeline_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow:
     Ok(())
 }
 
-/// A seeded random board network (weights uniform in ±2.4/(fan-in+1), the thesis's
-/// initialisation, scaled up so outputs spread over (0, 1)).
-fn random_board_net(rng: &mut Pcg32) -> Box<recog::BoardNet> {
-    let mut m = Box::new(recog::BoardNet::ZERO);
-    let a1 = 3.0 * 2.4 / (recog::INPUT as f32 + 1.0);
+/// A seeded random board network of `I` inputs (weights uniform in ±2.4/(fan-in+1), the
+/// thesis's initialisation, scaled up so outputs spread over (0, 1)).
+fn random_net<const I: usize>(rng: &mut Pcg32) -> Box<gesticam_core::mlp::Mlp<I, 25, 90>> {
+    let mut m = Box::new(gesticam_core::mlp::Mlp::<I, 25, 90>::ZERO);
+    let a1 = 3.0 * 2.4 / (I as f32 + 1.0);
     m.l1.weight
         .iter_mut()
         .flatten()
@@ -603,7 +580,9 @@ fn blobs_of(m: &recog::BoardNet) -> Result<(Vec<u8>, Vec<u8>), VectorError> {
 /// windows, a synthetic pose sequence with gaps and NaN, and refused blobs (another shape,
 /// another version, truncated).
 fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> {
-    let nets: Vec<Box<recog::BoardNet>> = (0..3).map(|_| random_board_net(rng)).collect();
+    let nets: Vec<Box<recog::BoardNet>> = (0..3)
+        .map(|_| random_net::<{ recog::INPUT }>(rng))
+        .collect();
     let mut windows: Vec<[f32; recog::INPUT]> = (0..24)
         .map(|_| std::array::from_fn(|_| uniform(rng, -3.0, 3.0)))
         .collect();

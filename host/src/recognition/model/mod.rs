@@ -74,33 +74,40 @@ fn run_generic<const F: usize, const I: usize, N: Network<I>>(
     decider: DeciderConfig<GESTURES>,
     keep_scores: bool,
 ) -> Result<(Vec<(usize, u8)>, FrameScores)> {
+    with_recognizer::<F, I, N, _>(m, nets, decider, |mut r| {
+        let mut events = Vec::new();
+        let mut scores = Vec::new();
+        for f in &seq.frames {
+            let pose = f.as_ref().map(project::<F>);
+            let o = r.push(pose.as_ref());
+            if let Some(e) = o.event {
+                events.push((e.frame as usize, e.gesture));
+            }
+            if keep_scores {
+                scores.push(o.scores.map(|s| (s, o.phase.0, o.phase.1)));
+            }
+        }
+        (events, scores)
+    })
+}
+
+/// The core recogniser of a manifest over `F` features, its networks averaged in ensembles
+/// of `m.ensemble`, lent to `body`.
+fn with_recognizer<const F: usize, const I: usize, N: Network<I>, R>(
+    m: &Manifest,
+    nets: &[N],
+    decider: DeciderConfig<GESTURES>,
+    body: impl for<'a> FnOnce(Recognizer<'a, F, WINDOW, I, GESTURES, MAX_NETS, Mean<'a, N>>) -> R,
+) -> Result<R> {
     let roles = m.roles();
     let means = nets
         .chunks(m.ensemble.max(1))
         .map(Mean::new)
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| anyhow!("{e}"))?;
-    let mut r = Recognizer::<F, WINDOW, I, GESTURES, MAX_NETS, Mean<N>>::new(
-        m.norm::<F>()?,
-        m.gate,
-        &means,
-        &roles,
-        decider,
-    )
-    .map_err(|e| anyhow!("recogniser: {e}"))?;
-    let mut events = Vec::new();
-    let mut scores = Vec::new();
-    for f in &seq.frames {
-        let pose = f.as_ref().map(project::<F>);
-        let o = r.push(pose.as_ref());
-        if let Some(e) = o.event {
-            events.push((e.frame as usize, e.gesture));
-        }
-        if keep_scores {
-            scores.push(o.scores.map(|s| (s, o.phase.0, o.phase.1)));
-        }
-    }
-    Ok((events, scores))
+    let r = Recognizer::new(m.norm::<F>()?, m.gate, &means, &roles, decider)
+        .map_err(|e| anyhow!("recogniser: {e}"))?;
+    Ok(body(r))
 }
 
 /// An event of an online run: frame, gesture (0-based), score.
@@ -119,27 +126,15 @@ fn online_generic<const F: usize, const I: usize, N: Network<I>, R>(
     nets: &[N],
     body: impl FnOnce(&mut dyn FnMut(Option<&[f32; FULL]>) -> Option<OnlineEvent>) -> R,
 ) -> Result<R> {
-    let roles = m.roles();
-    let means = nets
-        .chunks(m.ensemble.max(1))
-        .map(Mean::new)
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| anyhow!("{e}"))?;
-    let mut r = Recognizer::<F, WINDOW, I, GESTURES, MAX_NETS, Mean<N>>::new(
-        m.norm::<F>()?,
-        m.gate,
-        &means,
-        &roles,
-        m.decider()?,
-    )
-    .map_err(|e| anyhow!("recogniser: {e}"))?;
-    let mut push = |f: Option<&[f32; FULL]>| {
-        let pose = f.map(project::<F>);
-        r.push(pose.as_ref())
-            .event
-            .map(|e| (e.frame as usize, e.gesture, e.score))
-    };
-    Ok(body(&mut push))
+    with_recognizer::<F, I, N, _>(m, nets, m.decider()?, |mut r| {
+        let mut push = |f: Option<&[f32; FULL]>| {
+            let pose = f.map(project::<F>);
+            r.push(pose.as_ref())
+                .event
+                .map(|e| (e.frame as usize, e.gesture, e.score))
+        };
+        body(&mut push)
+    })
 }
 
 impl Model {
@@ -172,22 +167,7 @@ impl Model {
             );
         };
         let m = &self.manifest;
-        let roles = m.roles();
-        let means = n
-            .f32
-            .chunks(m.ensemble.max(1))
-            .map(Mean::new)
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| anyhow!("{e}"))?;
-        let r = CameraRecognizer::new(
-            m.norm::<CAMERA_FEATURES>()?,
-            m.gate,
-            &means,
-            &roles,
-            m.decider()?,
-        )
-        .map_err(|e| anyhow!("recogniser: {e}"))?;
-        Ok(body(r))
+        with_recognizer::<CAMERA_FEATURES, I_CAMERA, _, R>(m, &n.f32, m.decider()?, body)
     }
 
     /// Runs one sequence frame by frame; `fixed` selects the int16 networks.
