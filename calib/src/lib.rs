@@ -26,6 +26,7 @@
 // `!(x > 0.0)` is deliberate: it is also true for NaN, so every such guard rejects NaN too.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod camera_file;
 pub mod chessboard;
 pub mod draw;
 pub mod lm;

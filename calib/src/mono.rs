@@ -45,11 +45,24 @@ pub struct CalibOptions {
     pub estimate_distortion: [bool; 5],
     /// Estimate the skew too (else held at zero). Default false.
     pub estimate_skew: bool,
-    /// Zhang's system must have `σ_{n−1} / σ_1` above this (normalised coordinates), else the
-    /// views are too alike (e.g. all parallel) to determine the intrinsics. Default 0.03
-    /// (measured: 0.013 for all-parallel synthetic views with 0.1 px noise, 0.19 for the 13
-    /// views of Bouguet's stereo example, 0.2 for the synthetic test's tilts of up to 35°).
+    /// An explicit extra gate, off by default (0): Zhang's system must have `σ_{n−1} / σ_1`
+    /// above this (normalised coordinates). Measured: 0.013 for all-parallel synthetic views
+    /// with 0.1 px noise, 0.19 for the 13 views of Bouguet's stereo example. Whether views
+    /// determine the intrinsics is decided by [`CalibOptions::max_relative_3sigma`].
     pub min_view_diversity: f64,
+    /// Refuse the views when the 3σ of fx or fy exceeds this fraction of its value, or the 3σ
+    /// of cx or cy this fraction of half the image width or height: the views do not determine
+    /// that parameter. Default 0.10 (a focal length known to ±10 % scales every depth by as
+    /// much; all-parallel synthetic views, whose focal length only the distortion and the
+    /// noise-free perspective constrain, measure 13 %).
+    pub max_relative_3sigma: f64,
+    /// Calibrate, with a warning naming the parameter, when a 3σ exceeds this fraction (and not
+    /// `max_relative_3sigma`). Default 0.03 (Bouguet's 13 views measure below 1 %).
+    pub warn_relative_3sigma: f64,
+    /// The gates judge the 3σ at no less than this corner noise (σ per axis, pixels): points
+    /// that fit better than real corners can (e.g. exact synthetic ones) would otherwise make
+    /// any set look determined. Default 0.1.
+    pub gate_noise_floor_px: f64,
     /// The optimiser's settings.
     pub lm: LmParams,
 }
@@ -59,13 +72,48 @@ impl Default for CalibOptions {
         CalibOptions {
             estimate_distortion: [true; 5],
             estimate_skew: false,
-            min_view_diversity: 0.03,
+            min_view_diversity: 0.0,
+            max_relative_3sigma: 0.10,
+            warn_relative_3sigma: 0.03,
+            gate_noise_floor_px: 0.1,
             lm: LmParams::default(),
         }
     }
 }
 
 impl CalibOptions {
+    /// Checks the gates: finite, `0 ≤ min_view_diversity < 1`,
+    /// `0 < warn_relative_3sigma ≤ max_relative_3sigma`.
+    pub fn check(&self) -> Result<(), CalibError> {
+        let bad = |name: &'static str, value: f64, allowed: &'static str| {
+            Err(CalibError::BadOption {
+                name,
+                value,
+                allowed,
+            })
+        };
+        if !(self.min_view_diversity.is_finite() && (0.0..1.0).contains(&self.min_view_diversity)) {
+            return bad("min_view_diversity", self.min_view_diversity, "[0, 1)");
+        }
+        if !(self.max_relative_3sigma.is_finite() && self.max_relative_3sigma > 0.0) {
+            return bad("max_relative_3sigma", self.max_relative_3sigma, "(0, ∞)");
+        }
+        if !(self.warn_relative_3sigma.is_finite()
+            && self.warn_relative_3sigma > 0.0
+            && self.warn_relative_3sigma <= self.max_relative_3sigma)
+        {
+            return bad(
+                "warn_relative_3sigma",
+                self.warn_relative_3sigma,
+                "(0, max_relative_3sigma]",
+            );
+        }
+        if !(self.gate_noise_floor_px.is_finite() && self.gate_noise_floor_px >= 0.0) {
+            return bad("gate_noise_floor_px", self.gate_noise_floor_px, "[0, ∞)");
+        }
+        Ok(())
+    }
+
     /// The `fixed` flags of the ten intrinsic parameters.
     pub fn fixed_intrinsics(&self) -> [bool; N_INTRINSIC] {
         let d = self.estimate_distortion;
@@ -106,6 +154,15 @@ pub enum CalibError {
     Degenerate(String),
     /// The optimisation ended with non-finite or invalid parameters.
     Diverged(String),
+    /// A [`CalibOptions`] value is out of range.
+    BadOption {
+        /// The field.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The allowed range.
+        allowed: &'static str,
+    },
 }
 
 impl fmt::Display for CalibError {
@@ -120,6 +177,14 @@ impl fmt::Display for CalibError {
             CalibError::BadView { view, what } => write!(f, "{view}: {what}"),
             CalibError::Degenerate(w) => write!(f, "degenerate views: {w}"),
             CalibError::Diverged(w) => write!(f, "calibration failed: {w}"),
+            CalibError::BadOption {
+                name,
+                value,
+                allowed,
+            } => write!(
+                f,
+                "calibration option {name} = {value} is outside {allowed}"
+            ),
         }
     }
 }
@@ -147,6 +212,86 @@ pub struct CameraCalibration {
     pub options: CalibOptions,
     /// Optimiser iterations.
     pub iterations: usize,
+    /// Parameters the views determine only loosely (3σ above
+    /// [`CalibOptions::warn_relative_3sigma`]), one line each.
+    pub warnings: Vec<String>,
+}
+
+/// The intrinsics the uncertainty gate judges, with the reference each 3σ is a fraction of:
+/// `(name, value, 3σ, reference)`.
+fn judged(
+    k: &IntrinsicParams,
+    unc: &IntrinsicParams,
+    width: u32,
+    height: u32,
+) -> [(&'static str, f64, f64, f64); 4] {
+    [
+        ("fx", k.fx, unc.fx, k.fx.abs()),
+        ("fy", k.fy, unc.fy, k.fy.abs()),
+        ("cx", k.cx, unc.cx, 0.5 * width as f64),
+        ("cy", k.cy, unc.cy, 0.5 * height as f64),
+    ]
+}
+
+/// The uncertainty gate: `Err` naming every parameter whose 3σ is above
+/// `max_relative_3sigma` of its reference, else the warnings for those above
+/// `warn_relative_3sigma`. `unc` is the 3σ at the fit's noise `sigma_px`; the gate scales it to
+/// [`CalibOptions::gate_noise_floor_px`] when the fit is better than that.
+pub fn judge_uncertainty(
+    k: &IntrinsicParams,
+    unc: &IntrinsicParams,
+    sigma_px: f64,
+    width: u32,
+    height: u32,
+    opts: &CalibOptions,
+) -> Result<Vec<String>, CalibError> {
+    let floor = opts.gate_noise_floor_px;
+    let scale = if sigma_px < floor {
+        floor / sigma_px.max(1e-300)
+    } else {
+        1.0
+    };
+    let at = if scale > 1.0 {
+        format!(" at {floor} px corner noise")
+    } else {
+        String::new()
+    };
+    let unc = &IntrinsicParams::from_slice(&unc.to_array().map(|u| u * scale)).unwrap_or(*unc);
+    let line = |(name, value, u, r): (&str, f64, f64, f64)| {
+        format!(
+            "{name} = {value:.2} ± {u:.2} px (3σ{at}, {:.1} % of {})",
+            100.0 * u / r,
+            if name.starts_with('f') {
+                "the value".to_string()
+            } else {
+                format!("half the image, {r:.0} px")
+            }
+        )
+    };
+    let j = judged(k, unc, width, height);
+    let weak: Vec<String> = j
+        .iter()
+        .filter(|(_, _, u, r)| !(*u <= opts.max_relative_3sigma * r))
+        .map(|&x| line(x))
+        .collect();
+    if !weak.is_empty() {
+        return Err(CalibError::Degenerate(format!(
+            "the views do not determine {} (limit {:.0} %); tilt the board differently between \
+             views",
+            weak.join(", "),
+            100.0 * opts.max_relative_3sigma
+        )));
+    }
+    Ok(j.iter()
+        .filter(|(_, _, u, r)| *u > opts.warn_relative_3sigma * r)
+        .map(|&x| {
+            format!(
+                "{} is only loosely determined by these views (warning above {:.0} %)",
+                line(x),
+                100.0 * opts.warn_relative_3sigma
+            )
+        })
+        .collect())
 }
 
 /// Checks views: count, sizes, planarity.
@@ -255,15 +400,21 @@ pub fn homography(object: &[[f64; 3]], image: &[[f64; 2]]) -> Option<Matrix3<f64
     h.iter().all(|v| v.is_finite()).then_some(h)
 }
 
-/// Zhang's closed-form intrinsics from homographies (computed in coordinates normalised by the
-/// image size so the system is well scaled). Zero skew is imposed unless `estimate_skew`.
-pub fn zhang_intrinsics(
+/// Zhang's linear system `V b = 0` in coordinates normalised by the image size: its singular
+/// values, largest first, the singular vector of the smallest (`b`, 5 or 6 values), and the
+/// normalising matrix.
+struct ZhangSystem {
+    singular_values: Vec<f64>,
+    b: Vec<f64>,
+    nrm: Matrix3<f64>,
+}
+
+fn zhang_system(
     hs: &[Matrix3<f64>],
     width: u32,
     height: u32,
     estimate_skew: bool,
-    min_view_diversity: f64,
-) -> Result<IntrinsicParams, CalibError> {
+) -> Result<ZhangSystem, CalibError> {
     if hs.len() < MIN_VIEWS {
         return Err(CalibError::TooFewViews {
             found: hs.len(),
@@ -328,7 +479,40 @@ pub fn zhang_intrinsics(
     let sv = &svd.singular_values;
     let mut order: Vec<usize> = (0..cols).collect();
     order.sort_by(|&a, &b| sv[b].total_cmp(&sv[a]));
-    let diversity = sv[order[cols - 2]] / sv[order[0]].max(1e-300);
+    Ok(ZhangSystem {
+        singular_values: order.iter().map(|&i| sv[i]).collect(),
+        b: vt.row(order[cols - 1]).iter().copied().collect(),
+        nrm,
+    })
+}
+
+/// How different the board orientations are: `σ_{n−1} / σ_1` of Zhang's system (0 when the
+/// views leave the intrinsics undetermined, e.g. all parallel without noise). The
+/// [`CalibOptions::min_view_diversity`] gate compares this.
+pub fn view_diversity(
+    hs: &[Matrix3<f64>],
+    width: u32,
+    height: u32,
+    estimate_skew: bool,
+) -> Result<f64, CalibError> {
+    let z = zhang_system(hs, width, height, estimate_skew)?;
+    let n = z.singular_values.len();
+    Ok(z.singular_values[n - 2] / z.singular_values[0].max(1e-300))
+}
+
+/// Zhang's closed-form intrinsics from homographies (computed in coordinates normalised by the
+/// image size so the system is well scaled). Zero skew is imposed unless `estimate_skew`.
+pub fn zhang_intrinsics(
+    hs: &[Matrix3<f64>],
+    width: u32,
+    height: u32,
+    estimate_skew: bool,
+    min_view_diversity: f64,
+) -> Result<IntrinsicParams, CalibError> {
+    let z = zhang_system(hs, width, height, estimate_skew)?;
+    let cols = z.singular_values.len();
+    let nrm = z.nrm;
+    let diversity = z.singular_values[cols - 2] / z.singular_values[0].max(1e-300);
     if !(diversity > min_view_diversity) {
         return Err(CalibError::Degenerate(format!(
             "the board orientations are too alike to determine the intrinsics (Zhang's system \
@@ -337,7 +521,7 @@ pub fn zhang_intrinsics(
             cols - 1
         )));
     }
-    let b = vt.row(order[cols - 1]);
+    let b = &z.b;
     let mut bb = if estimate_skew {
         [b[0], b[1], b[2], b[3], b[4], b[5]]
     } else {
@@ -384,6 +568,45 @@ pub fn zhang_intrinsics(
         return Err(degenerate());
     }
     Ok(out)
+}
+
+/// Focal lengths with the principal point held at the image centre (OpenCV's
+/// `initIntrinsicParams2D`): per homography, `h1ᵀ A h2 = 0` and `h1ᵀ A h1 = h2ᵀ A h2` with
+/// `A = diag(1/fx², 1/fy², 1)`, solved by least squares. `None` when they have no positive
+/// solution.
+pub fn centred_focal_intrinsics(
+    hs: &[Matrix3<f64>],
+    width: u32,
+    height: u32,
+) -> Option<IntrinsicParams> {
+    let (cx, cy) = (0.5 * width as f64, 0.5 * height as f64);
+    let shift = Matrix3::new(1.0, 0.0, -cx, 0.0, 1.0, -cy, 0.0, 0.0, 1.0);
+    let mut a = DMatrix::<f64>::zeros(2 * hs.len(), 2);
+    let mut b = nalgebra::DVector::<f64>::zeros(2 * hs.len());
+    for (k, h) in hs.iter().enumerate() {
+        let h = shift * h;
+        let h = h / h.norm();
+        let (h1, h2) = (h.column(0), h.column(1));
+        a[(2 * k, 0)] = h1[0] * h2[0];
+        a[(2 * k, 1)] = h1[1] * h2[1];
+        b[2 * k] = -h1[2] * h2[2];
+        a[(2 * k + 1, 0)] = h1[0] * h1[0] - h2[0] * h2[0];
+        a[(2 * k + 1, 1)] = h1[1] * h1[1] - h2[1] * h2[1];
+        b[2 * k + 1] = -(h1[2] * h1[2] - h2[2] * h2[2]);
+    }
+    let x = a.svd(true, true).solve(&b, 1e-12).ok()?;
+    if !(x[0] > 0.0 && x[1] > 0.0) {
+        return None;
+    }
+    let out = IntrinsicParams {
+        fx: 1.0 / x[0].sqrt(),
+        fy: 1.0 / x[1].sqrt(),
+        cx,
+        cy,
+        skew: 0.0,
+        distortion: [0.0; 5],
+    };
+    out.to_array().iter().all(|v| v.is_finite()).then_some(out)
 }
 
 /// The camera matrix of intrinsics.
@@ -494,13 +717,25 @@ pub fn calibrate(
             })?,
         );
     }
-    let k0 = zhang_intrinsics(
+    opts.check()?;
+    let k0 = match zhang_intrinsics(
         &hs,
         width,
         height,
         opts.estimate_skew,
         opts.min_view_diversity,
-    )?;
+    ) {
+        Ok(k) => k,
+        // Without the explicit gate a failed closed form is not yet a refusal: start from the
+        // image centre instead and let the final uncertainty decide.
+        Err(CalibError::Degenerate(why)) if opts.min_view_diversity == 0.0 => {
+            centred_focal_intrinsics(&hs, width, height).ok_or(CalibError::Degenerate(format!(
+                "{why}; with the principal point at the image centre the focal lengths fx, fy \
+                 are not determined either"
+            )))?
+        }
+        Err(e) => return Err(e),
+    };
     let mut p: Vec<f64> = k0.to_array().to_vec();
     for (h, v) in hs.iter().zip(views) {
         let pose = pose_from_homography(h, &k0).ok_or_else(|| CalibError::BadView {
@@ -540,6 +775,7 @@ pub fn calibrate(
     let unc: Vec<f64> = std.iter().map(|s| 3.0 * sigma_px * s).collect();
     let uncertainty_3sigma = IntrinsicParams::from_slice(&unc)
         .ok_or_else(|| CalibError::Diverged("uncertainty vector too short".into()))?;
+    let warnings = judge_uncertainty(&k, &uncertainty_3sigma, sigma_px, width, height, opts)?;
     let poses = (0..views.len())
         .map(|i| {
             let (rv, t) = pose_slice(&res.params[N_INTRINSIC + 6 * i..]);
@@ -559,5 +795,6 @@ pub fn calibrate(
         poses,
         options: *opts,
         iterations: res.iterations,
+        warnings,
     })
 }

@@ -8,6 +8,7 @@
 //! else; it never panics. [`to_yaml`] writes every number with 17 significant digits, so export →
 //! import is exact.
 
+use crate::model::IntrinsicParams;
 use gesticam_core::camera::{Camera, CameraError, Distortion, Extrinsics, Intrinsics, StereoRig};
 use gesticam_core::math::{Mat3, Vec3};
 use std::collections::BTreeMap;
@@ -346,6 +347,23 @@ pub fn to_yaml(s: &OpenCvStereo) -> String {
     write_matrix(&mut out, "D2", 1, 5, &s.d2);
     write_matrix(&mut out, "R", 3, 3, &flat(&s.r));
     write_matrix(&mut out, "T", 3, 1, &s.t);
+    out
+}
+
+/// One camera's calibration as FileStorage YAML with the keys of OpenCV's `calibration` sample
+/// (`image_width`, `image_height`, `camera_matrix`, `distortion_coefficients`,
+/// `avg_reprojection_error`).
+pub fn to_yaml_camera(width: u32, height: u32, k: &IntrinsicParams, rms_px: f64) -> String {
+    let mut out = format!("%YAML:1.0\n---\nimage_width: {width}\nimage_height: {height}\n");
+    write_matrix(
+        &mut out,
+        "camera_matrix",
+        3,
+        3,
+        &[k.fx, k.skew, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0],
+    );
+    write_matrix(&mut out, "distortion_coefficients", 1, 5, &k.distortion);
+    out.push_str(&format!("avg_reprojection_error: {}\n", c_exp(rms_px)));
     out
 }
 

@@ -140,8 +140,13 @@ pub fn to_toml(rig: &StereoRig) -> Result<String, String> {
     .map_err(|e| e.to_string())
 }
 
-/// Parses rig TOML text; `path` names the source in errors.
-pub fn from_toml(text: &str, path: &Path) -> Result<StereoRig, RigFileError> {
+/// Checks a gesticam TOML file's `format` and `version` before the rest is read.
+pub(crate) fn check_head(
+    text: &str,
+    path: &Path,
+    format: &str,
+    version: u32,
+) -> Result<(), RigFileError> {
     let invalid = |what: String| RigFileError::Invalid {
         path: path.to_path_buf(),
         what,
@@ -152,18 +157,28 @@ pub fn from_toml(text: &str, path: &Path) -> Result<StereoRig, RigFileError> {
         version: Option<u32>,
     }
     let head: Head = toml::from_str(text).map_err(|e| invalid(e.to_string()))?;
-    if head.format.as_deref() != Some(FORMAT) {
+    if head.format.as_deref() != Some(format) {
         return Err(invalid(format!(
-            "format is {:?}, expected \"{FORMAT}\"",
+            "format is {:?}, expected \"{format}\"",
             head.format
         )));
     }
-    if head.version != Some(VERSION) {
+    if head.version != Some(version) {
         return Err(invalid(format!(
-            "version {:?}, this build reads {VERSION}",
+            "version {:?}, this build reads {version}",
             head.version
         )));
     }
+    Ok(())
+}
+
+/// Parses rig TOML text; `path` names the source in errors.
+pub fn from_toml(text: &str, path: &Path) -> Result<StereoRig, RigFileError> {
+    let invalid = |what: String| RigFileError::Invalid {
+        path: path.to_path_buf(),
+        what,
+    };
+    check_head(text, path, FORMAT, VERSION)?;
     let r: TomlRig = toml::from_str(text).map_err(|e| invalid(e.to_string()))?;
     if !r.rig.left_height_above_floor_mm.is_finite() {
         return Err(invalid("left_height_above_floor_mm is not finite".into()));

@@ -223,6 +223,17 @@ pub fn calibrate(
     let unc_r = IntrinsicParams::from_slice(&unc[N_INTRINSIC..])
         .ok_or_else(|| CalibError::Diverged("uncertainty vector too short".into()))?;
     let g = |i: usize| unc.get(2 * N_INTRINSIC + i).copied().unwrap_or(0.0);
+    let (lm, rm) = (&left_mono.options, &right_mono.options);
+    let judge = crate::mono::judge_uncertainty;
+    let warn_l = judge(&kl, &unc_l, sigma_px, left_mono.width, left_mono.height, lm)?;
+    let warn_r = judge(
+        &kr,
+        &unc_r,
+        sigma_px,
+        right_mono.width,
+        right_mono.height,
+        rm,
+    )?;
     Ok(StereoCalibration {
         left: CameraCalibration {
             intrinsics: kl,
@@ -230,6 +241,7 @@ pub fn calibrate(
             rms_px: rms_of(&lres),
             per_view_rms_px: per_view_rms(left_views, &lres),
             poses: left_poses,
+            warnings: warn_l,
             ..left_mono.clone()
         },
         right: CameraCalibration {
@@ -238,6 +250,7 @@ pub fn calibrate(
             rms_px: rms_of(&rres),
             per_view_rms_px: per_view_rms(right_views, &rres),
             poses: right_poses,
+            warnings: warn_r,
             ..right_mono.clone()
         },
         rotation_vector: rs,

@@ -264,6 +264,8 @@ fn all_parallel_views_are_degenerate() {
     let v = views(&left_truth(), &p, &mut rng, "parallel");
     let e = mono::calibrate(&v, 640, 480, &CalibOptions::default()).unwrap_err();
     assert!(matches!(e, CalibError::Degenerate(_)), "{e}");
+    // The weak parameter is named: parallel planes leave the focal length undetermined.
+    assert!(e.to_string().contains("fx"), "{e}");
     println!("{e}");
 }
 
@@ -280,4 +282,132 @@ fn fewer_than_three_views_are_refused() {
         }
     );
     assert!(e.to_string().contains("at least 3"), "{e}");
+}
+
+/// Five views of a 16x16-point grid (15 mm pitch, 256 points) 600 mm away: one frontal, four
+/// tilted by `tilt_deg` about the camera's x and y axes (the shape of a published five-view
+/// set), `noise_px` Gaussian noise.
+fn five_tilted_views(
+    truth: &IntrinsicParams,
+    tilt_deg: f64,
+    noise_px: f64,
+    seed: u64,
+) -> Vec<View> {
+    let mut rng = Pcg32::seed_from_u64(seed);
+    let t = tilt_deg.to_radians();
+    let obj: Vec<[f64; 3]> = (0..256)
+        .map(|i| [15.0 * (i % 16) as f64, 15.0 * (i / 16) as f64, 0.0])
+        .collect();
+    [
+        [0.0, 0.0, 0.0],
+        [t, 0.0, 0.0],
+        [-t, 0.0, 0.0],
+        [0.0, t, 0.0],
+        [0.0, -t, 0.0],
+    ]
+    .iter()
+    .enumerate()
+    .map(|(i, &rv)| {
+        let r = rotation_from_vector(rv);
+        let off = r * nalgebra::Vector3::new(112.5, 112.5, 0.0);
+        let tr = [-off[0], -off[1], 600.0 - off[2]];
+        let image = obj
+            .iter()
+            .map(|o| {
+                let p = project(truth, &r, &tr, o).unwrap();
+                [
+                    p[0] + noise_px * gauss(&mut rng),
+                    p[1] + noise_px * gauss(&mut rng),
+                ]
+            })
+            .collect();
+        View {
+            name: format!("tilt {tilt_deg}° view {i}"),
+            object: obj.clone(),
+            image,
+        }
+    })
+    .collect()
+}
+
+/// Measured (seed 11, 0.3 px noise): diversity 0.0004 at 0.5°, 0.0011 at 2°, 0.0023 at 3°,
+/// 0.0156 at 8°, 0.035 at 12°, 0.096 at 20°; the old fixed gate (0.03) refused everything below
+/// ~11°. 3σ of fx: 119 % at 0.5°, 40 % at 2°, 21 % at 3°, 13 % at 4°, 6.4 % at 6°, 4.0 % at
+/// 8°, 2.1 % at 12°.
+#[test]
+fn uncertainty_gate_decides_on_both_sides_of_the_old_boundary() {
+    let truth = left_truth();
+    let fixed = CalibOptions::default().fixed_intrinsics();
+    let mut below_old_gate = 0;
+    for tilt in [6.0, 8.0, 10.0, 12.0, 20.0] {
+        let v = five_tilted_views(&truth, tilt, 0.3, 11);
+        let hs: Vec<_> = v
+            .iter()
+            .map(|x| mono::homography(&x.object, &x.image).unwrap())
+            .collect();
+        let d = mono::view_diversity(&hs, 640, 480, false).unwrap();
+        below_old_gate += (d <= 0.03) as usize;
+        let c = mono::calibrate(&v, 640, 480, &CalibOptions::default())
+            .unwrap_or_else(|e| panic!("tilt {tilt}° (diversity {d:.4}): {e}"));
+        println!("tilt {tilt}°: diversity {d:.4}, warnings {:?}", c.warnings);
+        assert_within_3sigma(
+            &format!("tilt {tilt}°"),
+            &c.intrinsics,
+            &c.uncertainty_3sigma,
+            &truth,
+            &fixed,
+        );
+        let loose = c.uncertainty_3sigma.fx > 0.03 * c.intrinsics.fx;
+        assert_eq!(
+            c.warnings.iter().any(|w| w.starts_with("fx")),
+            loose,
+            "tilt {tilt}°: {:?}",
+            c.warnings
+        );
+        // The explicit override still refuses what the old default refused.
+        let old = CalibOptions {
+            min_view_diversity: 0.03,
+            ..Default::default()
+        };
+        assert_eq!(
+            mono::calibrate(&v, 640, 480, &old).is_err(),
+            d <= 0.03,
+            "tilt {tilt}°"
+        );
+    }
+    assert_eq!(
+        below_old_gate, 3,
+        "sets the old gate refused and this one calibrates"
+    );
+    for tilt in [0.5, 1.0, 2.0, 3.0, 4.0] {
+        let v = five_tilted_views(&truth, tilt, 0.3, 11);
+        let e = mono::calibrate(&v, 640, 480, &CalibOptions::default()).unwrap_err();
+        let t = e.to_string();
+        assert!(
+            matches!(e, CalibError::Degenerate(_)) && t.contains("do not determine fx"),
+            "tilt {tilt}°: {t}"
+        );
+    }
+}
+
+#[test]
+fn bad_gate_options_are_refused() {
+    let v = five_tilted_views(&left_truth(), 20.0, 0.3, 11);
+    for opts in [
+        CalibOptions {
+            min_view_diversity: f64::NAN,
+            ..Default::default()
+        },
+        CalibOptions {
+            max_relative_3sigma: 0.0,
+            ..Default::default()
+        },
+        CalibOptions {
+            warn_relative_3sigma: 0.5,
+            ..Default::default()
+        },
+    ] {
+        let e = mono::calibrate(&v, 640, 480, &opts).unwrap_err();
+        assert!(matches!(e, CalibError::BadOption { .. }), "{e}");
+    }
 }

@@ -174,7 +174,10 @@ fn degenerate_all_parallel_views() {
     let t = Tmp::new("parallel");
     let csv = t.file("parallel.csv", points_csv::to_csv(&views).as_bytes());
     let e = err(&["--points", &csv, "--image-size", "640x480"]);
-    assert!(e.contains(&csv) && e.contains("degenerate"), "{e}");
+    assert!(
+        e.contains(&csv) && e.contains("degenerate") && e.contains("do not determine fx"),
+        "{e}"
+    );
 }
 
 #[test]

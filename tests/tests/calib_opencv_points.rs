@@ -120,3 +120,54 @@ fn opencv_written_yaml_imports_and_re_exports_exactly() {
     assert_eq!(fs.matrices["T"].data, cv.t.to_vec());
     assert_eq!(fs.matrices["D2"].data, cv.d2.to_vec());
 }
+
+#[test]
+fn mono_calibration_writes_a_camera_file_and_opencv_yaml() {
+    let dir = std::env::temp_dir().join(format!("gesticam-mono-out-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (toml_path, yml_path) = (dir.join("left.toml"), dir.join("left.yml"));
+    let csv = vectors("opencv_corners_left.csv");
+    let run = |extra: &[&str]| {
+        let mut v = vec!["calibrate", "--points", &csv, "--image-size", "640x480"];
+        v.extend_from_slice(extra);
+        execute(&CalibrateArgs::try_parse_from(v).unwrap())
+    };
+    let (t, y) = (
+        toml_path.display().to_string(),
+        yml_path.display().to_string(),
+    );
+    let out = run(&["--out", &t, "--export-opencv", &y]).unwrap().unwrap();
+    let c = &out.cameras[0];
+    let cam = gesticam_calib::camera_file::load_toml(&toml_path).unwrap();
+    let k = cam.intrinsics();
+    assert_eq!((k.width, k.height), (640, 480));
+    assert_eq!(k.fx, c.intrinsics.fx as f32);
+    assert_eq!(
+        k.distortion.to_array()[0],
+        c.intrinsics.distortion[0] as f32
+    );
+    let text = std::fs::read_to_string(&yml_path).unwrap();
+    let fs = opencv_yaml::parse(&text, &yml_path).unwrap();
+    let m = &fs.matrices["camera_matrix"].data;
+    assert_eq!(
+        (m[0], m[2], m[4], m[5]),
+        (
+            c.intrinsics.fx,
+            c.intrinsics.cx,
+            c.intrinsics.fy,
+            c.intrinsics.cy
+        )
+    );
+    assert_eq!(
+        fs.matrices["distortion_coefficients"].data,
+        c.intrinsics.distortion.to_vec()
+    );
+    assert_eq!(fs.scalars["image_width"], "640");
+    // --blob is the board's stereo rig: refused before anything is written.
+    std::fs::remove_file(&toml_path).unwrap();
+    let b = dir.join("left.blob").display().to_string();
+    let e = format!("{:#}", run(&["--out", &t, "--blob", &b]).unwrap_err());
+    assert!(e.contains("--blob") && e.contains("--right"), "{e}");
+    assert!(!toml_path.exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -19,7 +19,7 @@ use gesticam_calib::lm::LmParams;
 use gesticam_calib::mono::{self, CalibOptions, CameraCalibration, View};
 use gesticam_calib::opencv_yaml::{self, OpenCvStereo};
 use gesticam_calib::stereo::{self, StereoCalibration, StereoOptions};
-use gesticam_calib::{points_csv, rig_file};
+use gesticam_calib::{camera_file, points_csv, rig_file};
 use gesticam_core::camera::StereoRig;
 use std::path::{Path, PathBuf};
 
@@ -74,13 +74,15 @@ pub struct CalibrateArgs {
     /// Height of the left camera above the floor in mm (the thesis's one set-up input).
     #[arg(long, default_value_t = 0.0)]
     pub height_mm: f32,
-    /// Where to write the rig file (TOML); needs a stereo pair.
+    /// Where to write the rig file (TOML); for one camera, its camera file (TOML, the rig's
+    /// camera section).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Also write the board's postcard blob here.
+    /// Also write the board's postcard blob of the rig here (needs a pair).
     #[arg(long)]
     pub blob: Option<PathBuf>,
-    /// Also write the calibration as OpenCV FileStorage YAML (M1 D1 M2 D2 R T, T in mm).
+    /// Also write the calibration as OpenCV FileStorage YAML (a pair: M1 D1 M2 D2 R T, T in mm;
+    /// one camera: camera_matrix, distortion_coefficients as OpenCV's calibration sample).
     #[arg(long)]
     pub export_opencv: Option<PathBuf>,
     /// Write one PNG per view with detected corners and reprojections into this folder.
@@ -113,9 +115,20 @@ pub struct CalibrateArgs {
     /// Also search images averaged over 2x2, 4x4, … blocks up to this factor.
     #[arg(long, default_value_t = 8)]
     pub max_downscale: usize,
-    /// Refuse views whose orientations are this alike (Zhang's system σ(n−1)/σ1).
-    #[arg(long, default_value_t = 0.03)]
+    /// Also refuse views whose orientations are this alike (Zhang's system σ(n−1)/σ1, in
+    /// [0, 1); 0 = off). An explicit override: the default refusal is --max-relative-3sigma.
+    #[arg(long, default_value_t = 0.0)]
     pub min_view_diversity: f64,
+    /// Refuse the views when a 3σ of fx or fy exceeds this fraction of the value, or of cx or
+    /// cy this fraction of half the image size (the views do not determine it), > 0.
+    #[arg(long, default_value_t = 0.10)]
+    pub max_relative_3sigma: f64,
+    /// Warn, naming the parameter, when a 3σ exceeds this fraction, in (0, --max-relative-3sigma].
+    #[arg(long, default_value_t = 0.03)]
+    pub warn_relative_3sigma: f64,
+    /// The two gates judge the 3σ at no less than this corner noise (σ per axis, px), ≥ 0.
+    #[arg(long, default_value_t = 0.1)]
+    pub gate_noise_floor_px: f64,
     /// Most Levenberg–Marquardt iterations.
     #[arg(long, default_value_t = 200)]
     pub max_iterations: usize,
@@ -470,6 +483,30 @@ fn write_outputs(a: &CalibrateArgs, rig: &StereoRig) -> Result<()> {
     crate::output::write_all_atomic(&refs)
 }
 
+/// Writes a mono calibration: `--out` as a camera file (TOML), `--export-opencv` as OpenCV's
+/// `calibration` sample YAML, all or none. `--blob` is the board's rig blob and needs a pair.
+fn write_camera_outputs(a: &CalibrateArgs, c: &CameraCalibration) -> Result<()> {
+    if a.blob.is_some() {
+        bail!("--blob writes the board's stereo rig blob: give --right (or --points-right) too");
+    }
+    let mut files: Vec<(&Path, Vec<u8>)> = Vec::new();
+    if let Some(p) = &a.out {
+        let k = rig_file::core_intrinsics(&c.intrinsics, c.width, c.height)
+            .and_then(|k| {
+                gesticam_core::camera::Camera::new(k, gesticam_core::camera::Extrinsics::IDENTITY)
+            })
+            .map_err(|e| anyhow!("{}: the calibrated camera is invalid: {e}", p.display()))?;
+        let text = camera_file::to_toml(&k).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+        files.push((p, text.into_bytes()));
+    }
+    if let Some(p) = &a.export_opencv {
+        let yaml = opencv_yaml::to_yaml_camera(c.width, c.height, &c.intrinsics, c.rms_px);
+        files.push((p, yaml.into_bytes()));
+    }
+    let refs: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (*p, b.as_slice())).collect();
+    crate::output::write_all_atomic(&refs)
+}
+
 /// Runs a calibration (or an import) and writes the requested files; returns the outcome for
 /// the reports (`None` for an import). Prints nothing but warnings for images left out.
 pub fn execute(a: &CalibrateArgs) -> Result<Option<Outcome>> {
@@ -500,11 +537,22 @@ pub fn execute(a: &CalibrateArgs) -> Result<Option<Outcome>> {
         estimate_distortion: parse_distortion(&a.distortion)?,
         estimate_skew: a.skew,
         min_view_diversity: a.min_view_diversity,
+        max_relative_3sigma: a.max_relative_3sigma,
+        warn_relative_3sigma: a.warn_relative_3sigma,
+        gate_noise_floor_px: a.gate_noise_floor_px,
         lm: LmParams {
             max_iterations: a.max_iterations,
             ..Default::default()
         },
     };
+    // Before any detection work.
+    if let Err(e) = opts.check() {
+        let flag = match e {
+            mono::CalibError::BadOption { name, .. } => name.replace('_', "-"),
+            _ => String::new(),
+        };
+        bail!("--{flag}: {e}");
+    }
     let sopts = StereoOptions {
         fix_intrinsics: a.fix_intrinsics,
         lm: opts.lm,
@@ -524,6 +572,11 @@ pub fn execute(a: &CalibrateArgs) -> Result<Option<Outcome>> {
         for (_, why) in &outcome.failures {
             eprintln!("warning: {why}");
         }
+        for (c, side) in outcome.cameras.iter().zip(["left", "right"]) {
+            for w in &c.warnings {
+                eprintln!("warning: {side} camera: {w}");
+            }
+        }
     }
     let wants_rig = a.out.is_some() || a.blob.is_some() || a.export_opencv.is_some();
     if let Some(s) = &outcome.stereo {
@@ -532,9 +585,7 @@ pub fn execute(a: &CalibrateArgs) -> Result<Option<Outcome>> {
         write_outputs(a, &rig)?;
         outcome.rig = Some(rig);
     } else if wants_rig {
-        bail!(
-            "--out, --blob and --export-opencv write a stereo rig: give --right (or --points-right) too"
-        );
+        write_camera_outputs(a, &outcome.cameras[0])?;
     }
     if let Some(d) = &a.draw {
         draw_all(&outcome, d)?;

@@ -14,7 +14,7 @@ fn intr_json(k: &IntrinsicParams) -> serde_json::Value {
 }
 
 /// The `--json` object: `cameras` (left first: `fx fy cx cy skew distortion rms uncertainty
-/// per_view_rms`, plus `views`), `stereo` for a pair (`rotation_vector`, `translation` in the
+/// per_view_rms warnings`, plus `views`), `stereo` for a pair (`rotation_vector`, `translation` in the
 /// square's unit, `rms`, their 3σ and `per_view_rms`), and `failed` (`file`, `reason`).
 pub fn report_json(o: &Outcome) -> serde_json::Value {
     let cams: Vec<serde_json::Value> = o
@@ -26,6 +26,7 @@ pub fn report_json(o: &Outcome) -> serde_json::Value {
             j["rms"] = json!(c.rms_px);
             j["uncertainty"] = intr_json(&c.uncertainty_3sigma);
             j["per_view_rms"] = json!(c.per_view_rms_px);
+            j["warnings"] = json!(c.warnings);
             j["views"] = json!(v.iter().map(|v| v.name.clone()).collect::<Vec<_>>());
             j["image_size"] = json!([c.width, c.height]);
             j
