@@ -71,9 +71,9 @@ enum Action {
         /// A TOML of tracker parameters.
         #[arg(long)]
         tracker_config: Option<PathBuf>,
-        /// The skin table the skin model is trained on (default: the shared data's).
-        #[arg(long)]
-        skin_table: Option<PathBuf>,
+        /// The skin model (`--skin-table`, `--skin-bands`, `--skin-smooth`).
+        #[command(flatten)]
+        skin: crate::track_cmd::SkinSource,
         /// Python with cv2 and numpy.
         #[arg(long, default_value = "python3")]
         python: String,
@@ -137,13 +137,13 @@ pub fn handle(a: &Args) -> Result<()> {
             frames,
             repeat,
             tracker_config,
-            skin_table,
+            skin,
             python,
             json,
         } => {
             let scene = crate::tracker::scenes::Scene::open(scenes)?;
             let params = crate::track_cmd::load_tracker_params(tracker_config.as_deref())?;
-            let sm = crate::track_cmd::skin_model(skin_table.as_deref())?;
+            let sm = crate::track_cmd::skin_model(skin)?;
             let model = match model {
                 Some(p) => Some(crate::run_cmd::camera_model(p)?),
                 None => None,

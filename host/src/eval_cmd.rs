@@ -74,9 +74,9 @@ pub struct Args {
     /// With --scenes: a TOML of tracker parameters.
     #[arg(long, requires = "scenes")]
     pub tracker_config: Option<PathBuf>,
-    /// With --scenes: the skin table the skin model is trained on (default: the shared data's).
-    #[arg(long, requires = "scenes")]
-    pub skin_table: Option<PathBuf>,
+    /// The skin model (`--skin-table`, `--skin-bands`, `--skin-smooth`).
+    #[command(flatten)]
+    pub skin: crate::track_cmd::SkinSource,
     /// The model folder.
     #[arg(long)]
     pub model: PathBuf,
@@ -125,7 +125,7 @@ pub fn handle(a: &Args) -> Result<()> {
             crate::run_cmd::require_camera(&model, &a.model)?;
             let scene = crate::tracker::scenes::Scene::open(dir)?;
             let params = crate::track_cmd::load_tracker_params(a.tracker_config.as_deref())?;
-            let sm = crate::track_cmd::skin_model(a.skin_table.as_deref())?;
+            let sm = crate::track_cmd::skin_model(&a.skin)?;
             crate::tracker::recognize::scene_sequences(
                 &scene,
                 crate::frontend::background::ModelKind::Board,

@@ -39,9 +39,9 @@ pub struct Args {
     /// A TOML of tracker parameters.
     #[arg(long)]
     pub tracker_config: Option<PathBuf>,
-    /// The skin table the skin model is trained on (default: the shared data's).
-    #[arg(long)]
-    pub skin_table: Option<PathBuf>,
+    /// The skin model (`--skin-table`, `--skin-bands`, `--skin-smooth`).
+    #[command(flatten)]
+    pub skin: crate::track_cmd::SkinSource,
     /// A scene's truth (`NAME.truth.jsonl` of `gesticam synth`): its tags are printed beside
     /// the events and matched with them by the MSRC-12 protocol (15 frames).
     #[arg(long)]
@@ -83,7 +83,7 @@ pub fn handle(a: &Args) -> Result<()> {
     let rig = crate::synth::load_rig(&a.rig)?;
     let (mut l, mut r) = open_pair(&a.left, &a.right, &rig)?;
     let params = load_tracker_params(a.tracker_config.as_deref())?;
-    let sm = skin_model(a.skin_table.as_deref())?;
+    let sm = skin_model(&a.skin)?;
     let mut events = match &a.events {
         Some(p) => Some(std::io::BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("cannot create {}", p.display()))?,

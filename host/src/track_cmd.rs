@@ -40,9 +40,9 @@ enum Action {
         /// The background model configuration.
         #[arg(long, value_enum, default_value = "board")]
         model: ModelKind,
-        /// The skin table the skin model is trained on (default: the shared data's).
-        #[arg(long)]
-        skin_table: Option<PathBuf>,
+        /// The skin model (`--skin-table`, `--skin-bands`, `--skin-smooth`).
+        #[command(flatten)]
+        skin: crate::track_cmd::SkinSource,
         /// A TOML of tracker parameters (`[frontend]`, `[locate]`, `[arms]`, …).
         #[arg(long)]
         config: Option<PathBuf>,
@@ -64,9 +64,9 @@ enum Action {
         /// index); an MSRC-12 sequence keeps its `pNN`.
         #[arg(long)]
         subject: Option<u32>,
-        /// The skin table the skin model is trained on (default: the shared data's).
-        #[arg(long)]
-        skin_table: Option<PathBuf>,
+        /// The skin model (`--skin-table`, `--skin-bands`, `--skin-smooth`).
+        #[command(flatten)]
+        skin: crate::track_cmd::SkinSource,
         /// A TOML of tracker parameters.
         #[arg(long)]
         config: Option<PathBuf>,
@@ -79,9 +79,9 @@ enum Action {
         /// The background model configuration.
         #[arg(long, value_enum, default_value = "board")]
         model: ModelKind,
-        /// The skin table the skin model is trained on (default: the shared data's).
-        #[arg(long)]
-        skin_table: Option<PathBuf>,
+        /// The skin model (`--skin-table`, `--skin-bands`, `--skin-smooth`).
+        #[command(flatten)]
+        skin: crate::track_cmd::SkinSource,
         /// A TOML of tracker parameters (`[frontend]`, `[locate]`, `[arms]`, …).
         #[arg(long)]
         config: Option<PathBuf>,
@@ -98,9 +98,9 @@ enum Action {
         /// The background model configuration.
         #[arg(long, value_enum, default_value = "board")]
         model: ModelKind,
-        /// The skin table the skin model is trained on (default: the shared data's).
-        #[arg(long)]
-        skin_table: Option<PathBuf>,
+        /// The skin model (`--skin-table`, `--skin-bands`, `--skin-smooth`).
+        #[command(flatten)]
+        skin: crate::track_cmd::SkinSource,
         /// A TOML of front-end parameters (`[background]`, `[skin]`, `[blobs]`, `[track]`).
         #[arg(long)]
         config: Option<PathBuf>,
@@ -146,10 +146,35 @@ pub fn load_tracker_params(path: Option<&std::path::Path>) -> Result<TrackerPara
     Ok(t)
 }
 
-/// The skin model trained on `table` (default: [`default_skin_table`]).
-pub fn skin_model(table: Option<&std::path::Path>) -> Result<gesticam_core::skin::SkinModel> {
-    let table = table.map_or_else(default_skin_table, std::path::Path::to_path_buf);
-    Ok(skin::train(&skin::load_table(&table)?))
+/// Where the tracker's skin model comes from: trained on a table with these settings.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SkinSource {
+    /// The skin table the skin model is trained on (default: the shared data's).
+    #[arg(long)]
+    pub skin_table: Option<PathBuf>,
+    /// Luminance bands of that skin model: 1 (the thesis's P(skin | U, V)), 2 or 4.
+    #[arg(long, default_value_t = TRACKER_SKIN.bands)]
+    pub skin_bands: u8,
+    /// Smoothing radius of its counts, in chroma bins (0..=3).
+    #[arg(long, default_value_t = TRACKER_SKIN.smooth_radius)]
+    pub skin_smooth: u8,
+}
+
+/// The tracker's skin training settings: the skin model's default. Measured against the
+/// thesis's one-band model on rendered scenes (BENCHMARKS.md, "Skin"); `--skin-bands 1
+/// --skin-smooth 0` is the thesis's.
+pub const TRACKER_SKIN: skin::SkinTrain = skin::SkinTrain::DEFAULT;
+
+/// The skin model of `s` (table default: [`default_skin_table`]).
+pub fn skin_model(s: &SkinSource) -> Result<gesticam_core::skin::SkinModel> {
+    let table = s.skin_table.clone().unwrap_or_else(default_skin_table);
+    let t = skin::SkinTrain {
+        bands: s.skin_bands,
+        smooth_radius: s.skin_smooth,
+    };
+    t.check()
+        .map_err(|e| anyhow::anyhow!("--skin-bands/--skin-smooth: {e}"))?;
+    skin::train(&skin::load_table(&table)?, &t)
 }
 
 /// Runs `gesticam track`.
@@ -162,13 +187,13 @@ pub fn handle(a: &Args) -> Result<()> {
             out,
             draw,
             model,
-            skin_table,
+            skin,
             config,
         } => {
             let rig = crate::synth::load_rig(rig)?;
             let (mut l, mut r) = crate::tracker::scenes::open_pair(left, right, &rig)?;
             let params = load_tracker_params(config.as_deref())?;
-            let sm = skin_model(skin_table.as_deref())?;
+            let sm = skin_model(skin)?;
             crate::tracker::eval::run_to_files(
                 &rig,
                 &mut l,
@@ -185,12 +210,12 @@ pub fn handle(a: &Args) -> Result<()> {
             out,
             from_truth,
             subject,
-            skin_table,
+            skin,
             config,
         } => {
             let scene = Scene::open(scenes)?;
             let params = load_tracker_params(config.as_deref())?;
-            let sm = skin_model(skin_table.as_deref())?;
+            let sm = skin_model(skin)?;
             let seqs = crate::tracker::recognize::scene_sequences(
                 &scene,
                 ModelKind::Board,
@@ -238,13 +263,13 @@ pub fn handle(a: &Args) -> Result<()> {
         Action::Eval {
             scenes,
             model,
-            skin_table,
+            skin,
             config,
             json,
         } => {
             let scene = Scene::open(scenes)?;
             let params = load_tracker_params(config.as_deref())?;
-            let sm = skin_model(skin_table.as_deref())?;
+            let sm = skin_model(skin)?;
             let r = crate::tracker::eval::eval(&scene, *model, &sm, &params, !json)?;
             if *json {
                 println!("{}", serde_json::to_string_pretty(&r)?);
@@ -291,13 +316,13 @@ pub fn handle(a: &Args) -> Result<()> {
         Action::Frontend {
             scenes,
             model,
-            skin_table,
+            skin,
             config,
             draw,
             json,
         } => {
             let scene = Scene::open(scenes)?;
-            let sm = skin_model(skin_table.as_deref())?;
+            let sm = skin_model(skin)?;
             let params = load_frontend_params(config.as_deref())?;
             let r = frontend_eval::eval(&scene, *model, &sm, &params, !json, draw.as_deref())?;
             if *json {

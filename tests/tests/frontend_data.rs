@@ -38,20 +38,43 @@ fn background_beats_mog2_on_cdnet_highway() {
     }
 }
 
+/// The default model (4 luminance bands, smoothing 1) beats the plain 32x32 P(skin | U, V)
+/// histogram (the reference of ../shared/README.md) under the same block folds, and nested
+/// selection picks it on the outer training rows alone.
 #[test]
-fn skin_block_cross_validation_f1() {
+fn skin_block_cross_validation_beats_the_uv_histogram() {
     let Some(table) = data::find("skin/uci-skin-nonskin-dev.txt", "skin_block_cv").unwrap() else {
         return;
     };
     let samples = skin::load_table(&table).unwrap();
     assert_eq!(samples.len(), 122_529);
-    let (folds, pooled) = skin::cross_validate(&samples, 5, 0.5).unwrap();
+    let (_, reference) =
+        skin::cross_validate(&samples, 5, 0.5, &skin::SkinTrain::thesis()).unwrap();
+    let (folds, pooled) =
+        skin::cross_validate(&samples, 5, 0.5, &skin::SkinTrain::default()).unwrap();
     println!(
-        "pooled F1 {:.4}, folds {:?}",
+        "reference pooled F1 {:.4}; default pooled F1 {:.4}, folds {:?}",
+        reference.f1,
         pooled.f1,
         folds.iter().map(|f| f.f1).collect::<Vec<_>>()
     );
-    assert!(pooled.f1 >= 0.96, "pooled F1 {}", pooled.f1);
+    assert!(reference.f1 >= 0.96, "reference pooled F1 {}", reference.f1);
+    assert!(
+        pooled.f1 > reference.f1,
+        "default {} vs reference {}",
+        pooled.f1,
+        reference.f1
+    );
+    let (per, selected) = skin::select(&samples, 5, 4).unwrap();
+    for (sel, _) in &per {
+        assert_eq!(sel.train, skin::SkinTrain::default(), "{sel:?}");
+    }
+    assert!(
+        selected.f1 > reference.f1,
+        "{} vs {}",
+        selected.f1,
+        reference.f1
+    );
 }
 
 /// Components by breadth-first flood fill (8-connected): an independent reference.
@@ -190,10 +213,41 @@ fn skin_trains_from_marked_images() {
     mask.save(masks.join("a.png")).unwrap();
     let samples = skin::load_marked(&imgs, &masks).unwrap();
     assert_eq!(samples.len(), 24, "the unmarked row is skipped");
-    let m = skin::train(&samples);
-    let (_, u, v) = gesticam_host::frontend::color::rgb_to_yuv(224, 172, 140);
-    assert_eq!(m.probability(u, v), 1.0);
-    assert_eq!(m.probability(128, 128), 0.0);
+    let m = skin::train(&samples, &skin::SkinTrain::thesis()).unwrap();
+    let (y, u, v) = gesticam_host::frontend::color::rgb_to_yuv(224, 172, 140);
+    assert_eq!(m.probability(y, u, v), 1.0);
+    assert_eq!(m.probability(90, 128, 128), 0.0);
+    // Four bands: the colour's own band knows it, a band it never showed in does not.
+    let m4 = skin::train(
+        &samples,
+        &skin::SkinTrain {
+            bands: 4,
+            smooth_radius: 0,
+        },
+    )
+    .unwrap();
+    assert_eq!(m4.probability(y, u, v), 1.0);
+    assert_eq!(m4.probability(y ^ 0x80, u, v), 0.0);
+    assert!(
+        skin::train(
+            &samples,
+            &skin::SkinTrain {
+                bands: 3,
+                smooth_radius: 0
+            }
+        )
+        .is_err()
+    );
+    assert!(
+        skin::train(
+            &samples,
+            &skin::SkinTrain {
+                bands: 4,
+                smooth_radius: 9
+            }
+        )
+        .is_err()
+    );
     // a mask with a value that is not 0/128/255 is an error naming the file
     image::GrayImage::from_pixel(8, 4, image::Luma([7]))
         .save(masks.join("a.png"))

@@ -33,7 +33,7 @@
 //! # let right = Extrinsics { rotation: Mat3::IDENTITY, translation_mm: Vec3::new(-100.0, 0.0, 0.0) };
 //! # let rig = StereoRig { left: Camera::new(k, Extrinsics::IDENTITY).unwrap(),
 //! #     right: Camera::new(k, right).unwrap(), left_height_above_floor_mm: 1100.0 };
-//! # let skin = SkinModel { prob_q16: [0; BINS * BINS] };
+//! # let skin = SkinModel::uv(&[0; BINS * BINS]);
 //! let p = TrackerParams::default();
 //! // frame-sized storage, lent by the caller (a board uses statics)
 //! let (m, b, l, s) = FrontEnd::<2, 1, 1>::lens(w, h);

@@ -9,7 +9,7 @@
 //! - background: [`encode_background_params`], `w h` u16, `n` u32, `n` YUYV frames;
 //!   output per frame `foreground shadow` u32, `fnv(mask) fnv(prob)` u64; then the last mask and
 //!   probability image.
-//! - skin: 1024 × `prob_q16` u16, `gamma` f32, `min_frames` u32, `w h` u16, `n` u32, then per
+//! - skin: the model (`bands` u8, `bands · 1024` × `prob_q16` u16), `gamma` f32, `min_frames` u32, `w h` u16, `n` u32, then per
 //!   frame the YUYV frame, a foreground mask and the kept-skin mask; output per frame
 //!   `fnv(skin probability)`, then the last probability image and the blended table.
 //! - blobs: `t_low t_high` u8, `min_area` u32, `w h` u16, `n` u32, `n` probability images;
@@ -23,7 +23,7 @@ use crate::background::{BackgroundModel, BackgroundParams, BoardBackground};
 use crate::blobs::{self, Blob, BlobParams, Blobs};
 use crate::hypotheses::{TrackParams, Tracker};
 use crate::image::{LabelMapMut, Mask, MaskMut, YuyvFrame};
-use crate::skin::{BINS, SkinDetector, SkinModel, SkinParams};
+use crate::skin::{BAND_BINS, MAX_BANDS, SkinDetector, SkinModel, SkinParams};
 
 /// Largest frame of these groups, pixels.
 pub const MAX_PIXELS: usize = 160 * 120;
@@ -199,7 +199,7 @@ pub fn encode_skin(
     height: u16,
     frames: &[(&[u8], &[u8], &[u8])],
 ) -> Result<(), VectorError> {
-    model.prob_q16.iter().try_for_each(|&v| w.u16(v))?;
+    encode_skin_model(w, model)?;
     w.f32(p.gamma)?;
     w.u32(p.min_frames)?;
     w.u16(width)?;
@@ -213,14 +213,31 @@ pub fn encode_skin(
     Ok(())
 }
 
-fn read_skin(r: &mut Reader<'_>) -> Result<(SkinModel, SkinParams), VectorError> {
-    let mut prob_q16 = [0u16; BINS * BINS];
-    for v in prob_q16.iter_mut() {
+/// Encodes a skin model: `bands` u8, then `bands · 1024` × `prob_q16` u16.
+pub fn encode_skin_model(w: &mut Writer<'_>, m: &SkinModel) -> Result<(), VectorError> {
+    w.u8(m.bands())?;
+    m.prob_q16().iter().try_for_each(|&v| w.u16(v))
+}
+
+/// Reads what [`encode_skin_model`] wrote.
+pub(super) fn read_skin_model(r: &mut Reader<'_>) -> Result<SkinModel, VectorError> {
+    let bands = r.u8()?;
+    if bands as usize > MAX_BANDS {
+        return Err(VectorError::BadInput);
+    }
+    let n = bands as usize * BAND_BINS;
+    let mut prob_q16 = [0u16; MAX_BANDS * BAND_BINS];
+    for v in prob_q16.iter_mut().take(n) {
         *v = r.u16()?;
     }
+    SkinModel::from_q16(bands, prob_q16.get(..n).unwrap_or(&[])).map_err(|_| VectorError::BadInput)
+}
+
+fn read_skin(r: &mut Reader<'_>) -> Result<(SkinModel, SkinParams), VectorError> {
+    let model = read_skin_model(r)?;
     let gamma = r.f32()?;
     let min_frames = r.u32()?;
-    Ok((SkinModel { prob_q16 }, SkinParams { gamma, min_frames }))
+    Ok((model, SkinParams { gamma, min_frames }))
 }
 
 pub(super) fn compute_skin(
@@ -367,7 +384,7 @@ pub fn encode_frontend(
     frames: &[&[u8]],
 ) -> Result<(), VectorError> {
     encode_background_params(w, &c.background)?;
-    c.skin_model.prob_q16.iter().try_for_each(|&v| w.u16(v))?;
+    encode_skin_model(w, &c.skin_model)?;
     w.f32(c.skin.gamma)?;
     w.u32(c.skin.min_frames)?;
     encode_blob_params(w, &c.blobs)?;

@@ -37,9 +37,9 @@ pub mod tracker;
 
 /// Magic bytes of a vector file.
 pub const MAGIC: [u8; 4] = *b"GCVT";
-/// Format version of the vector file (4: the front end's input carries the tracker's
-/// `support_at_rest` and `merge_after_frames`, and the `pipeline` group; see CHANGELOG.md).
-pub const VERSION: u16 = 4;
+/// Format version of the vector file (5: skin models carry their luminance bands; see
+/// CHANGELOG.md).
+pub const VERSION: u16 = 5;
 /// Header size in bytes.
 pub const HEADER_LEN: usize = 20;
 /// Record header size in bytes.

@@ -6,7 +6,7 @@
 //!
 //! Input (little-endian): `w h` u16 (at most [`MAX_TRACKER_PIXELS`]); the rig as its postcard
 //! blob (`len` u32 + bytes, [`StereoRig::to_postcard`], for `w × h`); the tracker parameters
-//! as postcard (`len` u32 + bytes); the skin model's 1024 `prob_q16` u16; `n` u32; `n` stereo
+//! as postcard (`len` u32 + bytes); the skin model (`bands` u8, `bands · 1024` × `prob_q16` u16); `n` u32; `n` stereo
 //! frames (left then right YUYV).
 //!
 //! Output: a status byte (0, or [`STATUS_RIG`], [`STATUS_PARAMS`], [`STATUS_TRACKER`] — the
@@ -22,7 +22,7 @@ use crate::math::Vec3;
 use crate::pipeline::frontend::{FrontEnd, FrontEndBuffers};
 use crate::pipeline::tracker::{StereoTracker, TrackerBuffers, TrackerOutput, TrackerParams};
 use crate::pose::{CAMERA_FEATURES, PoseFeatures};
-use crate::skin::{BINS, SkinModel};
+use crate::skin::SkinModel;
 
 /// Largest frame of the group, pixels (128x96).
 pub const MAX_TRACKER_PIXELS: usize = 128 * 96;
@@ -73,7 +73,7 @@ pub fn encode_tracker(
         .len();
     w.u32(used as u32)?;
     w.bytes(&pbuf[..used])?;
-    skin.prob_q16.iter().try_for_each(|&v| w.u16(v))?;
+    super::frontend::encode_skin_model(w, skin)?;
     w.u32(frames.len() as u32)?;
     for (l, r) in frames {
         w.bytes(l)?;
@@ -170,10 +170,7 @@ pub(super) fn build<'w>(
     let rig = StereoRig::from_postcard(r.bytes(rig_len)?);
     let params_len = r.u32()? as usize;
     let params: Result<TrackerParams, _> = postcard::from_bytes(r.bytes(params_len)?);
-    let mut prob_q16 = [0u16; BINS * BINS];
-    for v in prob_q16.iter_mut() {
-        *v = r.u16()?;
-    }
+    let skin = super::frontend::read_skin_model(r)?;
     let frames = r.u32()?;
     let status = match (&rig, &params) {
         (Err(_), _) => STATUS_RIG,
@@ -222,7 +219,7 @@ pub(super) fn build<'w>(
         },
         eroded,
     };
-    match Board::new(rig, buffers, SkinModel { prob_q16 }, &params) {
+    match Board::new(rig, buffers, skin, &params) {
         Ok(tracker) => Ok(Ok(Built {
             tracker,
             frames,

@@ -179,7 +179,8 @@ fn build_stage(s: &SceneSettings, motions: &[Motion]) -> Result<Stage> {
         );
     }
     let samples = skin::load_table(&s.skin_table)?;
-    let skin_model = skin::train(&samples);
+    // The clothes check: chroma never skin at any luminance (the one-band model).
+    let skin_model = skin::train(&samples, &skin::SkinTrain::thesis())?;
     Ok(Stage {
         rigs,
         views,
@@ -573,7 +574,7 @@ pub fn render_scene(
     let uv_skin = |c: [f32; 3]| {
         let q = c.map(|x| (x * 255.0).clamp(0.0, 255.0) as u8);
         let (_, u, v) = crate::frontend::color::rgb_to_yuv(q[0], q[1], q[2]);
-        stage.skin_model.probability(u, v) > 0.2
+        stage.skin_model.probability(128, u, v) > 0.2
     };
     for (k, m) in motions.iter().enumerate() {
         // one look per person: the same subject keeps their skin and clothes

@@ -91,7 +91,7 @@ pub fn synthetic_skin_model() -> SkinModel {
         let d2 = (bu - su).powi(2) + (bv - sv).powi(2);
         *p = (65535.0 * (1.0 - d2 / 6.0).max(0.0)) as u16;
     }
-    SkinModel { prob_q16 }
+    SkinModel::uv(&prob_q16)
 }
 
 /// Collects records and writes the file.
@@ -411,7 +411,10 @@ pub fn tracker_scene() -> anyhow::Result<(StereoRig, SkinModel, Vec<StereoFrame>
             t += 1;
         }
         let rig = crate::synth::scene_rig(&scene)?;
-        let skin = crate::frontend::skin::train(&crate::frontend::skin::load_table(&table)?);
+        let skin = crate::frontend::skin::train(
+            &crate::frontend::skin::load_table(&table)?,
+            &crate::track_cmd::TRACKER_SKIN,
+        )?;
         Ok((rig, skin, frames))
     })();
     let _ = std::fs::remove_dir_all(&dir);
@@ -835,6 +838,16 @@ fn image_stages(b: &mut Builder) -> Result<(), VectorError> {
             frontend::encode_skin(wr, &model, &p, w, h, &skin_in[..n])
         })?;
     }
+    // Four luminance bands: band k keeps (k + 1)/4 of the one-band probability.
+    let uv = model.prob_q16();
+    let banded: Vec<u16> = (0..4)
+        .flat_map(|k| uv.iter().map(move |&p| (p as u32 * (k + 1) / 4) as u16))
+        .collect();
+    let banded = SkinModel::from_q16(4, &banded).map_err(|_| VectorError::BadInput)?;
+    let p = SkinParams::default();
+    b.add(Group::Skin, |wr| {
+        frontend::encode_skin(wr, &banded, &p, w, h, &skin_in[..3])
+    })?;
 
     let n = w as usize * h as usize;
     let skin_prob: Vec<u8> = seq[8]
