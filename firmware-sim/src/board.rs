@@ -15,12 +15,50 @@ use gesticam_firmware_sim::{ClockUnit, EXIT_FAULT, EXIT_PANIC, run};
 pub const VECTORS_LEN_ADDR: usize = 0x2100_0000;
 /// Where the runner places the vector file (`-device loader,file=…,addr=0x21000010`).
 pub const VECTORS_ADDR: usize = 0x2100_0010;
-/// The most bytes the window after [`VECTORS_ADDR`] holds.
-pub const VECTORS_MAX: usize = 0x0100_0000 - 0x10;
+/// The most bytes the window after [`VECTORS_ADDR`] holds (the lower half of the PSRAM; the
+/// upper half is memory.x's `PSRAM` region, the network weights).
+pub const VECTORS_MAX: usize = 0x0080_0000 - 0x10;
 /// Output scratch for one vector.
 const SCRATCH: usize = 64 * 1024;
 
 static WRAPS: AtomicU32 = AtomicU32::new(0);
+
+/// The upper half of the PSRAM (outside memory.x's RAM, beyond the vector file's window): the
+/// networks a vector lends the recogniser. Weights are the bulk of the board's data and would
+/// otherwise leave too little SRAM for the stack.
+pub const WEIGHTS_ADDR: usize = 0x2180_0000;
+/// Bytes of the weights window.
+pub const WEIGHTS_MAX: usize = 0x0080_0000;
+
+const fn align8(n: usize) -> usize {
+    (n + 7) & !7
+}
+const NETS_BYTES: usize = align8(MAX_NETWORKS * core::mem::size_of::<BoardNet>());
+const NETS_Q_BYTES: usize = align8(MAX_NETWORKS * core::mem::size_of::<BoardNetQ>());
+const CAMERA_NETS_BYTES: usize = align8(MAX_NETS * core::mem::size_of::<CameraNet>());
+/// Bytes of network weights in the PSRAM.
+pub const WEIGHTS_BYTES: usize = NETS_BYTES + NETS_Q_BYTES + CAMERA_NETS_BYTES;
+const _: () = assert!(
+    WEIGHTS_BYTES <= WEIGHTS_MAX,
+    "the networks outgrow the PSRAM window"
+);
+
+/// Zeroes `n` networks at `addr` in the weights window, element by element, and lends them for
+/// the rest of the program.
+macro_rules! weights {
+    ($addr:expr, $t:ty, $n:expr) => {{
+        // SAFETY: the three arrays are disjoint, inside the PSRAM window that nothing else
+        // uses, 8-byte aligned, and made once, in `main`; every element is written before the
+        // reference is made.
+        unsafe {
+            let p = ($addr) as *mut $t;
+            for i in 0..$n {
+                p.add(i).write(<$t>::ZERO);
+            }
+            core::slice::from_raw_parts_mut(p, $n)
+        }
+    }};
+}
 
 /// Semihosting `SYS_EXIT_EXTENDED`: QEMU exits with `code`.
 fn exit(code: u32) -> ! {
@@ -81,26 +119,26 @@ fn main() -> ! {
     let len = unsafe { core::ptr::read_volatile(VECTORS_LEN_ADDR as *const u32) } as usize;
     let bytes =
         unsafe { core::slice::from_raw_parts(VECTORS_ADDR as *const u8, len.min(VECTORS_MAX)) };
-    let (
-        Some(scratch),
-        Some(w8),
-        Some(w16),
-        Some(w32),
-        Some(nets),
-        Some(nets_q),
-        Some(camera_nets),
-    ) = (
+    let (Some(scratch), Some(w8), Some(w16), Some(w32)) = (
         cortex_m::singleton!(: [u8; SCRATCH] = [0; SCRATCH]),
         cortex_m::singleton!(: [u8; WORK_U8] = [0; WORK_U8]),
         cortex_m::singleton!(: [u16; WORK_U16] = [0; WORK_U16]),
         cortex_m::singleton!(: [u32; WORK_U32] = [0; WORK_U32]),
-        cortex_m::singleton!(: [BoardNet; MAX_NETWORKS] = [const { BoardNet::ZERO }; MAX_NETWORKS]),
-        cortex_m::singleton!(: [BoardNetQ; MAX_NETWORKS] = [const { BoardNetQ::ZERO }; MAX_NETWORKS]),
-        cortex_m::singleton!(: [CameraNet; MAX_NETS] = [const { CameraNet::ZERO }; MAX_NETS]),
-    )
-    else {
+    ) else {
         exit(EXIT_PANIC)
     };
+    hprintln!(
+        "network weights: {} bytes in PSRAM at {:#010x}",
+        WEIGHTS_BYTES,
+        WEIGHTS_ADDR
+    );
+    let nets = weights!(WEIGHTS_ADDR, BoardNet, MAX_NETWORKS);
+    let nets_q = weights!(WEIGHTS_ADDR + NETS_BYTES, BoardNetQ, MAX_NETWORKS);
+    let camera_nets = weights!(
+        WEIGHTS_ADDR + NETS_BYTES + NETS_Q_BYTES,
+        CameraNet,
+        MAX_NETS
+    );
     let mut work = Work {
         u8s: w8,
         u16s: w16,

@@ -230,8 +230,8 @@ const fn max(a: usize, b: usize) -> usize {
     if a > b { a } else { b }
 }
 
-/// The tracker group's needs at its largest frame (128x96).
-const TRACKER_WORK: (usize, usize, usize) = tracker::work_len(128, 96);
+/// The tracker group's needs at its largest frame (160x120).
+const TRACKER_WORK: (usize, usize, usize) = tracker::work_len(160, 120);
 
 /// Bytes of [`Work::u8s`] every group fits in.
 pub const WORK_U8: usize = max(4 * 160 * 120, TRACKER_WORK.0);

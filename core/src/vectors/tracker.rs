@@ -24,8 +24,8 @@ use crate::pipeline::tracker::{StereoTracker, TrackerBuffers, TrackerOutput, Tra
 use crate::pose::{CAMERA_FEATURES, PoseFeatures};
 use crate::skin::SkinModel;
 
-/// Largest frame of the group, pixels (128x96).
-pub const MAX_TRACKER_PIXELS: usize = 128 * 96;
+/// Largest frame of the group, pixels (160x120).
+pub const MAX_TRACKER_PIXELS: usize = 160 * 120;
 /// Most bytes of the encoded tracker parameters.
 pub const MAX_PARAMS_BYTES: usize = 512;
 

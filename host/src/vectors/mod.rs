@@ -348,7 +348,7 @@ fn synthetic_skin_table() -> String {
 }
 
 /// The stereo scene of the tracker vectors: the motion generator's pointing gesture rendered
-/// at 128x96 through the bundled rig, a person 800 mm nearer than the default so the hands
+/// at 160x120 through the bundled rig, a person 800 mm nearer than the default so the hands
 /// are blobs at that size; two frames of the empty room, then twelve frames from the moment
 /// the person is in view. Rendered into a temporary folder that is removed afterwards.
 pub fn tracker_scene() -> anyhow::Result<(StereoRig, SkinModel, Vec<StereoFrame>)> {
@@ -371,7 +371,7 @@ pub fn tracker_scene() -> anyhow::Result<(StereoRig, SkinModel, Vec<StereoFrame>
                 count: 1,
             },
             rig: "bundled".into(),
-            size: [128, 96],
+            size: [160, 120],
             camera_offset_mm: [0.0, 0.0, 800.0],
             camera_rotation_deg: [0.0; 3],
             background: BackgroundSource::Room,
@@ -542,7 +542,53 @@ fn pipeline_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow:
     b.add(Group::Pipeline, |wr| {
         pipeline::encode_pipeline(wr, &s, &nets, &other, &params, skin, (w, h), &refs[..1])
     })?;
+    // A trained model: the bundled model's first ensemble member (one network per role).
+    let (ts, trained) = bundled_member_nets()?;
+    let tnets: Vec<(Role, &[u8])> = trained.iter().map(|(r, b)| (*r, b.as_slice())).collect();
+    b.add(Group::Pipeline, |wr| {
+        pipeline::encode_pipeline(wr, &ts, &tnets, rig, &params, skin, (w, h), &refs)
+    })?;
     Ok(())
+}
+
+/// Networks as `(role, f32 blob)`.
+pub type RoleBlobs = Vec<(Role, Vec<u8>)>;
+
+/// The bundled model (`host/config/model`), its first ensemble member only: one trained
+/// camera-feature network per role as f32 blobs, and the model's gate, normalisation and
+/// decision settings (with an ensemble of 1). What the `pipeline` group's trained vector runs.
+pub fn bundled_member_nets() -> anyhow::Result<(recog::RecogSettings<CAMERA_FEATURES>, RoleBlobs)> {
+    use crate::recognition::model::{Model, Nets};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/model");
+    let model = Model::load(&dir)?;
+    let Nets::Camera(set) = &model.nets else {
+        anyhow::bail!(
+            "{}: the bundled model is not a camera-feature model",
+            dir.display()
+        );
+    };
+    let m = &model.manifest;
+    let e = m.ensemble.max(1);
+    let mut buf = vec![0u8; 1 << 16];
+    let mut nets = Vec::new();
+    for (entry, net) in m.nets.iter().zip(&set.f32).step_by(e) {
+        let n = blob::write_f32(net, &mut buf).map_err(|_| VectorError::OutputFull)?;
+        nets.push((entry.role, buf[..n].to_vec()));
+    }
+    if m.norm_mean.len() != CAMERA_FEATURES || m.norm_inv_std.len() != CAMERA_FEATURES {
+        anyhow::bail!("{}: normalisation of another feature count", dir.display());
+    }
+    let settings = recog::RecogSettings {
+        fixed: false,
+        gate: m.gate,
+        norm: PoseNorm {
+            mean: core::array::from_fn(|k| m.norm_mean[k]),
+            inv_std: core::array::from_fn(|k| m.norm_inv_std[k]),
+        },
+        decider: m.decider()?,
+        ensemble: 1,
+    };
+    Ok((settings, nets))
 }
 
 /// A seeded random board network of `I` inputs (weights uniform in ±2.4/(fan-in+1), the
