@@ -159,3 +159,44 @@ fn background_eval_on_bmp_equals_the_originals() {
     assert_eq!(a.f_measure, b.f_measure);
     assert_eq!((a.precision, a.recall), (b.precision, b.recall));
 }
+
+/// `background run` reads frames one at a time: one mask per frame, and a frame of another size
+/// is an error naming it.
+#[test]
+fn background_run_streams_frames_and_names_a_misfit() {
+    let t = Tmp::new("bgrun");
+    let (inp, out) = (t.0.join("in"), t.0.join("out"));
+    std::fs::create_dir_all(&inp).unwrap();
+    for k in 0..5u32 {
+        image::RgbImage::from_fn(16, 8, |x, y| {
+            image::Rgb([(x * 9 + k) as u8, (y * 20) as u8, 90])
+        })
+        .save(inp.join(format!("f{k}.bmp")))
+        .unwrap();
+    }
+    gesticam_host::frontend::background::run(
+        &inp,
+        &out,
+        ModelKind::Host,
+        BackgroundParams::default(),
+        None,
+    )
+    .unwrap();
+    let masks = std::fs::read_dir(&out).unwrap().count();
+    assert_eq!(masks, 5);
+    image::RgbImage::new(18, 8)
+        .save(inp.join("f9.png"))
+        .unwrap();
+    let e = format!(
+        "{:#}",
+        gesticam_host::frontend::background::run(
+            &inp,
+            &out,
+            ModelKind::Host,
+            BackgroundParams::default(),
+            None,
+        )
+        .unwrap_err()
+    );
+    assert!(e.contains("f9.png") && e.contains("18x8"), "{e}");
+}

@@ -1,7 +1,7 @@
 //! `gesticam background run|eval`: the background stage on image folders or Y4M files, scored
 //! with the CDnet rules.
 
-use crate::frontend::frames::{YuyvImage, image_files, load_input};
+use crate::frontend::frames::{FrameSource, YuyvImage, image_files};
 use anyhow::{Context, Result, bail};
 use gesticam_core::background::{
     BackgroundError, BackgroundParams, BoardBackground, FrameStats, HostBackground, HostBackground5,
@@ -136,19 +136,32 @@ pub fn run(
     params: BackgroundParams,
     prob_dir: Option<&Path>,
 ) -> Result<()> {
-    let frames = load_input(input)?;
+    let mut src = FrameSource::open(input)?;
     std::fs::create_dir_all(output)
         .with_context(|| format!("cannot create {}", output.display()))?;
     if let Some(p) = prob_dir {
         std::fs::create_dir_all(p).with_context(|| format!("cannot create {}", p.display()))?;
     }
-    let (w, h) = (frames[0].width, frames[0].height);
-    let mut r = Runner::new(kind, params, w, h)?;
-    let mut mask = vec![0u8; w as usize * h as usize];
-    let mut prob = vec![0u8; mask.len()];
-    let bar = indicatif::ProgressBar::new(frames.len() as u64);
-    for f in &frames {
-        r.update(f, &mut mask, prob_dir.map(|_| prob.as_mut_slice()))?;
+    let bar = match src.len_hint() {
+        Some(n) => indicatif::ProgressBar::new(n as u64),
+        None => indicatif::ProgressBar::new_spinner(),
+    };
+    let mut state: Option<(Runner, Vec<u8>, Vec<u8>)> = None;
+    let mut n = 0usize;
+    while let Some(f) = src.next_frame()? {
+        let (w, h) = (f.width, f.height);
+        let (r, mask, prob) = match &mut state {
+            Some(s) => s,
+            None => {
+                let px = w as usize * h as usize;
+                state.insert((
+                    Runner::new(kind, params, w, h)?,
+                    vec![0u8; px],
+                    vec![0u8; px],
+                ))
+            }
+        };
+        r.update(&f, mask, prob_dir.map(|_| prob.as_mut_slice()))?;
         let stem = Path::new(&f.name)
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -165,10 +178,14 @@ pub fn run(
                 .save(&out)
                 .with_context(|| format!("cannot write {}", out.display()))?;
         }
+        n += 1;
         bar.inc(1);
     }
     bar.finish_and_clear();
-    println!("wrote {} masks to {}", frames.len(), output.display());
+    if n == 0 {
+        bail!("{}: no frames", input.display());
+    }
+    println!("wrote {n} masks to {}", output.display());
     Ok(())
 }
 
@@ -243,21 +260,21 @@ pub fn eval(
     } else {
         indicatif::ProgressBar::new(files.len() as u64)
     };
-    bar.set_message("decoding");
-    let frames: Vec<YuyvImage> = files
-        .iter()
-        .map(|p| {
-            bar.inc(1);
-            crate::frontend::frames::load_image(p)
-        })
-        .collect::<Result<_>>()?;
-    bar.finish_and_clear();
-    let (w, h) = (frames[0].width, frames[0].height);
+    // Frames are decoded one at a time (memory stays one frame); only the update is timed.
+    let first = crate::frontend::frames::load_image(&files[0])?;
+    let (w, h) = (first.width, first.height);
     let mut r = Runner::new(kind, params, w, h)?;
     let mut mask = vec![0u8; w as usize * h as usize];
     let (mut tp, mut fp, mut fneg) = (0u64, 0u64, 0u64);
     let mut update_time = Duration::ZERO;
-    for (i, f) in frames.iter().enumerate() {
+    let mut next = Some(first);
+    for (i, path) in files.iter().enumerate() {
+        let f = match next.take() {
+            Some(f) => f,
+            None => crate::frontend::frames::load_image(path)?,
+        };
+        bar.inc(1);
+        let f = &f;
         if (f.width, f.height) != (w, h) {
             bail!(
                 "{}: frame is {}x{}, the first is {w}x{h}",
@@ -299,6 +316,7 @@ pub fn eval(
             }
         }
     }
+    bar.finish_and_clear();
     let precision = tp as f64 / (tp + fp).max(1) as f64;
     let recall = tp as f64 / (tp + fneg).max(1) as f64;
     let f_measure = if precision + recall > 0.0 {
@@ -306,7 +324,7 @@ pub fn eval(
     } else {
         0.0
     };
-    let pixels = frames.len() as f64 * w as f64 * h as f64;
+    let pixels = files.len() as f64 * w as f64 * h as f64;
     Ok(EvalReport {
         model: kind,
         bytes_per_pixel: kind.bytes_per_pixel(),
@@ -315,6 +333,6 @@ pub fn eval(
         recall,
         f_measure,
         update_ns_per_pixel: update_time.as_nanos() as f64 / pixels,
-        ms_per_frame: t_all.elapsed().as_secs_f64() * 1e3 / frames.len() as f64,
+        ms_per_frame: t_all.elapsed().as_secs_f64() * 1e3 / files.len() as f64,
     })
 }

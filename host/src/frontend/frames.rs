@@ -207,35 +207,110 @@ pub fn load_y4m(path: &Path) -> Result<Vec<YuyvImage>> {
     Ok(out)
 }
 
-/// Frames from a folder of images or a `.y4m` file.
-pub fn load_input(input: &Path) -> Result<Vec<YuyvImage>> {
-    if input.is_dir() {
-        let files = image_files(input)?;
-        let frames: Result<Vec<_>> = files.iter().map(|p| load_image(p)).collect();
-        let frames = frames?;
-        if let Some(f) = frames
-            .iter()
-            .find(|f| (f.width, f.height) != (frames[0].width, frames[0].height))
-        {
+/// Frames from a folder of images (sorted by name) or a `.y4m` file, decoded one at a time:
+/// memory stays one frame whatever the input's length. Every frame must have the first one's
+/// size.
+pub enum FrameSource {
+    /// A folder of images.
+    Images {
+        /// The folder.
+        dir: PathBuf,
+        /// Its image files, sorted.
+        files: Vec<PathBuf>,
+        /// The next file's index.
+        next: usize,
+        /// The first frame's size, once read.
+        size: Option<(u16, u16)>,
+    },
+    /// A Y4M stream.
+    Y4m(Y4mReader),
+}
+
+impl FrameSource {
+    /// Opens a folder of images or a `.y4m` file.
+    pub fn open(input: &Path) -> Result<FrameSource> {
+        if input.is_dir() {
+            Ok(FrameSource::Images {
+                dir: input.to_path_buf(),
+                files: image_files(input)?,
+                next: 0,
+                size: None,
+            })
+        } else if input.extension().is_some_and(|e| e == "y4m") {
+            Ok(FrameSource::Y4m(Y4mReader::open(input)?))
+        } else {
             bail!(
-                "{}: frame {} is {}x{}, the first is {}x{}",
-                input.display(),
-                f.name,
-                f.width,
-                f.height,
-                frames[0].width,
-                frames[0].height
-            );
+                "{}: neither a folder of images nor a .y4m file",
+                input.display()
+            )
         }
-        Ok(frames)
-    } else if input.extension().is_some_and(|e| e == "y4m") {
-        load_y4m(input)
-    } else {
-        bail!(
-            "{}: neither a folder of images nor a .y4m file",
-            input.display()
-        )
     }
+
+    /// How many frames there are, when known before reading them (a folder).
+    pub fn len_hint(&self) -> Option<usize> {
+        match self {
+            FrameSource::Images { files, .. } => Some(files.len()),
+            FrameSource::Y4m(_) => None,
+        }
+    }
+
+    /// The next frame, or `None` at the end.
+    pub fn next_frame(&mut self) -> Result<Option<YuyvImage>> {
+        match self {
+            FrameSource::Images {
+                dir,
+                files,
+                next,
+                size,
+            } => {
+                let Some(p) = files.get(*next) else {
+                    return Ok(None);
+                };
+                *next += 1;
+                let f = load_image(p)?;
+                let first = *size.get_or_insert((f.width, f.height));
+                if (f.width, f.height) != first {
+                    bail!(
+                        "{}: frame {} is {}x{}, the first is {}x{}",
+                        dir.display(),
+                        f.name,
+                        f.width,
+                        f.height,
+                        first.0,
+                        first.1
+                    );
+                }
+                Ok(Some(f))
+            }
+            FrameSource::Y4m(r) => {
+                let (w, h) = r.size();
+                let mut data = Vec::new();
+                if !r.next_into(&mut data)? {
+                    return Ok(None);
+                }
+                Ok(Some(YuyvImage {
+                    name: format!("frame{:06}", r.frames_read()),
+                    width: w,
+                    height: h,
+                    data,
+                }))
+            }
+        }
+    }
+}
+
+/// Every frame of a folder of images or a `.y4m` file, in memory (short inputs; the stages that
+/// run on videos read a [`FrameSource`]).
+pub fn load_input(input: &Path) -> Result<Vec<YuyvImage>> {
+    let mut src = FrameSource::open(input)?;
+    let mut out = Vec::new();
+    while let Some(f) = src.next_frame()? {
+        out.push(f);
+    }
+    if out.is_empty() {
+        bail!("{}: no frames", input.display());
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
