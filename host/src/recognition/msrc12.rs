@@ -106,12 +106,63 @@ fn open(path: &Path) -> Result<Box<dyn BufRead>, LoadError> {
     })
 }
 
+/// The longest line either MSRC-12 format may hold, bytes (an 81-column row is about 2 KB): a
+/// longer one — e.g. a small `.gz` that inflates to one huge line — is refused when the limit is
+/// reached, never read whole.
+pub const MAX_LINE_BYTES: usize = 16 * 1024;
+
+/// Lines of `reader`, each at most [`MAX_LINE_BYTES`]; `(line number, text)` or the error.
+fn bounded_lines(
+    reader: impl Read,
+    path: &Path,
+) -> impl Iterator<Item = Result<(usize, String), LoadError>> {
+    let mut r = BufReader::new(reader);
+    let path = path.to_path_buf();
+    let mut line_no = 0usize;
+    let mut done = false;
+    std::iter::from_fn(move || {
+        if done {
+            return None;
+        }
+        line_no += 1;
+        let mut buf = Vec::new();
+        let got = (&mut r)
+            .take(MAX_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut buf);
+        let out = match got {
+            Err(e) => Err(err(&path, Some(line_no), format!("read failed: {e}"))),
+            Ok(0) => {
+                done = true;
+                return None;
+            }
+            Ok(_) if buf.len() > MAX_LINE_BYTES && buf.last() != Some(&b'\n') => Err(err(
+                &path,
+                Some(line_no),
+                format!("line longer than {MAX_LINE_BYTES} bytes (not an MSRC-12 file?)"),
+            )),
+            Ok(_) => String::from_utf8(buf)
+                .map(|t| (line_no, t))
+                .map_err(|_| err(&path, Some(line_no), "not UTF-8 text")),
+        };
+        done = out.is_err();
+        Some(out)
+    })
+}
+
+/// A field as shown in an error: at most 24 characters.
+fn shown(f: &str) -> String {
+    if f.chars().count() > 24 {
+        format!("{:?}…", f.chars().take(24).collect::<String>())
+    } else {
+        format!("{f:?}")
+    }
+}
+
 /// Parses skeleton rows from any reader; `path` names the source in errors.
 pub fn parse_csv(reader: impl Read, path: &Path) -> Result<Vec<Frame>, LoadError> {
     let mut frames = Vec::new();
-    for (i, line) in BufReader::new(reader).lines().enumerate() {
-        let line_no = i + 1;
-        let line = line.map_err(|e| err(path, Some(line_no), format!("read failed: {e}")))?;
+    for line in bounded_lines(reader, path) {
+        let (line_no, line) = line?;
         let line = line.trim();
         if line.is_empty() {
             continue;
@@ -122,7 +173,7 @@ pub fn parse_csv(reader: impl Read, path: &Path) -> Result<Vec<Frame>, LoadError
             err(
                 path,
                 Some(line_no),
-                format!("timestamp {t:?} is not an integer"),
+                format!("timestamp {} is not an integer", shown(t)),
             )
         })?;
         let mut vals = [0f32; JOINTS * 4];
@@ -135,7 +186,7 @@ pub fn parse_csv(reader: impl Read, path: &Path) -> Result<Vec<Frame>, LoadError
                 err(
                     path,
                     Some(line_no),
-                    format!("column {} ({f:?}) is not a number", n + 2),
+                    format!("column {} ({}) is not a number", n + 2, shown(f)),
                 )
             })?;
             if !slot.is_finite() {
@@ -183,23 +234,22 @@ pub fn tick_to_time(tick: u64) -> u64 {
 
 /// Parses a tagstream from any reader; `path` names the source in errors.
 pub fn parse_tagstream(reader: impl Read, path: &Path) -> Result<Vec<Tag>, LoadError> {
-    let mut lines = BufReader::new(reader).lines();
+    let mut lines = bounded_lines(reader, path);
     let header = lines
         .next()
-        .transpose()
-        .map_err(|e| err(path, Some(1), format!("read failed: {e}")))?
+        .transpose()?
+        .map(|(_, t)| t)
         .unwrap_or_default();
     if header.trim() != "XQPCTick;Tag" {
         return Err(err(
             path,
             Some(1),
-            format!("header {header:?}, expected \"XQPCTick;Tag\""),
+            format!("header {}, expected \"XQPCTick;Tag\"", shown(header.trim())),
         ));
     }
     let mut tags = Vec::new();
-    for (i, line) in lines.enumerate() {
-        let line_no = i + 2;
-        let line = line.map_err(|e| err(path, Some(line_no), format!("read failed: {e}")))?;
+    for line in lines {
+        let (line_no, line) = line?;
         let line = line.trim();
         if line.is_empty() {
             continue;
@@ -211,7 +261,7 @@ pub fn parse_tagstream(reader: impl Read, path: &Path) -> Result<Vec<Tag>, LoadE
             err(
                 path,
                 Some(line_no),
-                format!("tick {tick:?} is not an integer"),
+                format!("tick {} is not an integer", shown(tick)),
             )
         })?;
         let g = tag
@@ -220,7 +270,13 @@ pub fn parse_tagstream(reader: impl Read, path: &Path) -> Result<Vec<Tag>, LoadE
             .and_then(|r| r.split(' ').next())
             .and_then(|n| n.parse::<u8>().ok())
             .filter(|g| (1..=12).contains(g))
-            .ok_or_else(|| err(path, Some(line_no), format!("tag {tag:?} is not G1..G12")))?;
+            .ok_or_else(|| {
+                err(
+                    path,
+                    Some(line_no),
+                    format!("tag {} is not G1..G12", shown(tag)),
+                )
+            })?;
         tags.push(Tag {
             gesture: g,
             time: tick_to_time(tick),
@@ -302,6 +358,34 @@ mod tests {
         assert_eq!(f.len(), 2);
         assert!(f[0].skeleton.is_none());
         assert_eq!(f[1].skeleton.unwrap()[3], [0.5, 0.5, 0.5]);
+    }
+
+    #[test]
+    fn a_huge_line_is_refused_at_the_limit_without_echoing_it() {
+        // 64 MB of digits on one line, gzipped to a few kilobytes.
+        use std::io::Write;
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        let chunk = vec![b'7'; 1 << 20];
+        for _ in 0..64 {
+            gz.write_all(&chunk).unwrap();
+        }
+        let bytes = gz.finish().unwrap();
+        assert!(bytes.len() < 1 << 20, "{} compressed bytes", bytes.len());
+        let p = Path::new("huge.csv.gz");
+        let e = parse_csv(flate2::read::GzDecoder::new(&bytes[..]), p)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("huge.csv.gz:1") && e.contains("longer than"),
+            "{e}"
+        );
+        assert!(e.len() < 200, "{} bytes of error", e.len());
+        let row = format!("{} {}", "1".repeat(30), "0 ".repeat(80));
+        let e = parse_csv(row.as_bytes(), p).unwrap_err().to_string();
+        assert!(
+            e.contains("timestamp") && e.contains('…') && e.len() < 200,
+            "{e}"
+        );
     }
 
     #[test]
