@@ -160,10 +160,11 @@ pub struct SkinSource {
     pub skin_smooth: u8,
 }
 
-/// The tracker's skin training settings: the skin model's default. Measured against the
-/// thesis's one-band model on rendered scenes (BENCHMARKS.md, "Skin"); `--skin-bands 1
-/// --skin-smooth 0` is the thesis's.
-pub const TRACKER_SKIN: skin::SkinTrain = skin::SkinTrain::DEFAULT;
+/// The tracker's skin training settings: the thesis's one-band P(skin | U, V). The banded
+/// default of `gesticam skin train` (`--skin-bands 4 --skin-smooth 1`) wins on the UCI table and
+/// on the tracker's errors of two rendered subjects, but finds head and both hands in fewer
+/// camera frames over all ten (BENCHMARKS.md, "3D tracking").
+pub const TRACKER_SKIN: skin::SkinTrain = skin::SkinTrain::THESIS;
 
 /// The skin model of `s` (table default: [`default_skin_table`]).
 pub fn skin_model(s: &SkinSource) -> Result<gesticam_core::skin::SkinModel> {

@@ -161,18 +161,22 @@ impl Default for SkinTrain {
 
 impl SkinTrain {
     /// 4 bands, radius 1: chosen by `gesticam skin cv --select` (nested block CV) in all 5 outer
-    /// folds of the UCI dev table; also the tracker's (`track_cmd::TRACKER_SKIN`).
+    /// folds of the UCI dev table. The tracker keeps [`SkinTrain::THESIS`]
+    /// (`track_cmd::TRACKER_SKIN`; BENCHMARKS.md, "3D tracking").
     pub const DEFAULT: SkinTrain = SkinTrain {
         bands: 4,
         smooth_radius: 1,
     };
 
     /// The thesis's (and Argyros–Lourakis's) model: one P(skin | U, V) histogram, no smoothing.
+    pub const THESIS: SkinTrain = SkinTrain {
+        bands: 1,
+        smooth_radius: 0,
+    };
+
+    /// [`SkinTrain::THESIS`].
     pub fn thesis() -> Self {
-        SkinTrain {
-            bands: 1,
-            smooth_radius: 0,
-        }
+        SkinTrain::THESIS
     }
 
     /// Checks the ranges.
