@@ -118,6 +118,52 @@ fn model_round_trip_and_refusals() {
     let tags: usize = seqs.iter().map(|s| s.tags.len()).sum();
     assert!(tp as usize * 2 > tags, "{tp} of {tags} tags found");
 
+    // every blob's CRC-32 is in the manifest: two swapped blobs, or an int16 blob from
+    // another model, are refused naming the file; a version-2 manifest (no checksums) loads
+    {
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("model.json")).unwrap())
+                .unwrap();
+        assert_eq!(j["version"], 3);
+        assert!(j["nets"][0]["f32_crc32"].is_u64(), "{}", j["nets"][0]);
+        let swapped = tmp("model-swapped");
+        m.save(&swapped).unwrap();
+        let (a, b) = (
+            swapped.join(&m.manifest.nets[0].f32_file),
+            swapped.join(&m.manifest.nets[1].f32_file),
+        );
+        let (ba, bb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+        std::fs::write(&a, &bb).unwrap();
+        std::fs::write(&b, &ba).unwrap();
+        let e = format!("{:#}", Model::load(&swapped).err().unwrap());
+        assert!(
+            e.contains(&m.manifest.nets[0].f32_file) && e.contains("CRC-32"),
+            "{e}"
+        );
+        std::fs::write(&a, &ba).unwrap();
+        std::fs::write(&b, &bb).unwrap();
+        Model::load(&swapped).unwrap();
+        // an int16 blob of another model (trained on other subjects)
+        let other = model::train_on(&seqs[3..], &[2, 3, 4], &quick_config(), false).unwrap();
+        let od = tmp("model-other");
+        other.save(&od).unwrap();
+        let q = &m.manifest.nets[2].q15_file;
+        std::fs::copy(od.join(&other.manifest.nets[2].q15_file), swapped.join(q)).unwrap();
+        let e = format!("{:#}", Model::load(&swapped).err().unwrap());
+        assert!(e.contains(q.as_str()) && e.contains("CRC-32"), "{e}");
+        // the same folder as a version-2 manifest: no checksums to check
+        let mut j = j.clone();
+        j["version"] = serde_json::json!(2);
+        for n in j["nets"].as_array_mut().unwrap() {
+            n.as_object_mut().unwrap().remove("f32_crc32");
+            n.as_object_mut().unwrap().remove("q15_crc32");
+        }
+        std::fs::write(swapped.join("model.json"), j.to_string()).unwrap();
+        Model::load(&swapped).unwrap();
+        std::fs::remove_dir_all(&swapped).ok();
+        std::fs::remove_dir_all(&od).ok();
+    }
+
     // decision settings outside their range are refused, naming the manifest; a manifest
     // without the newer fields (an older model) loads with them off
     let mj = dir.join("model.json");
@@ -239,7 +285,18 @@ fn model_round_trip_and_refusals() {
             "{outside}: {e}"
         );
     }
-    std::fs::write(&mj, &good).unwrap();
+    // The blob decoder's own checks, behind a version-2 manifest (no checksums to stop the
+    // damaged blobs first).
+    let unchecked = |text: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+        v["version"] = serde_json::json!(2);
+        for n in v["nets"].as_array_mut().unwrap() {
+            n.as_object_mut().unwrap().remove("f32_crc32");
+            n.as_object_mut().unwrap().remove("q15_crc32");
+        }
+        v.to_string()
+    };
+    std::fs::write(&mj, unchecked(&good)).unwrap();
 
     // a blob of another version
     let f = dir.join(&back.manifest.nets[0].f32_file);
@@ -269,6 +326,9 @@ fn model_round_trip_and_refusals() {
     );
     // a truncated int16 blob
     std::fs::copy(dir2.join("g01_body.f32.gcnn"), dir2.join("keep")).unwrap();
+    let mj2 = dir2.join("model.json");
+    let t2 = std::fs::read_to_string(&mj2).unwrap();
+    std::fs::write(&mj2, unchecked(&t2)).unwrap();
     let q = dir2.join("g02_body.q15.gcnn");
     let b = std::fs::read(&q).unwrap();
     std::fs::write(&q, &b[..b.len() - 3]).unwrap();
@@ -281,7 +341,7 @@ fn model_round_trip_and_refusals() {
     let mj = dir2.join("model.json");
     let text = std::fs::read_to_string(&mj)
         .unwrap()
-        .replace("\"version\": 2", "\"version\": 7");
+        .replace("\"version\":2", "\"version\":7");
     std::fs::write(&mj, text).unwrap();
     let e = Model::load(&dir2).err().unwrap().to_string();
     assert!(e.contains("version 7"), "{e}");

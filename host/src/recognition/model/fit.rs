@@ -114,6 +114,8 @@ fn to_sets<const I: usize>(
             f32_file: format!("{name}.f32.gcnn"),
             q15_file: format!("{name}.q15.gcnn"),
             q15_bound: q.bound,
+            f32_crc32: None,
+            q15_crc32: None,
         });
         set.f32.push(m);
         set.q15.push(q);

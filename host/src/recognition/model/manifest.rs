@@ -15,9 +15,9 @@ use serde::{Deserialize, Serialize};
 
 /// Manifest format name.
 pub const FORMAT: &str = "gesticam-model";
-/// Manifest format version (2: `ensemble`; version 1 manifests, which have a single set, are
-/// still read; see CHANGELOG.md).
-pub const VERSION: u32 = 2;
+/// Manifest format version (3: each blob's CRC-32; 2: `ensemble`; versions 1 and 2 are still
+/// read, without the checksums; see CHANGELOG.md).
+pub const VERSION: u32 = 3;
 /// Most network roles in a model (the recogniser's capacity).
 pub const MAX_NETS: usize = 16;
 
@@ -36,6 +36,12 @@ pub struct NetEntry {
     pub q15_file: String,
     /// The int16 network's error bound.
     pub q15_bound: f32,
+    /// CRC-32 of the f32 blob's bytes (version 3; checked on loading).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub f32_crc32: Option<u32>,
+    /// CRC-32 of the int16 blob's bytes (version 3; checked on loading).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q15_crc32: Option<u32>,
 }
 
 /// Everything about a model except the weights.

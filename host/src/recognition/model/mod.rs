@@ -359,11 +359,14 @@ impl Model {
         Ok(())
     }
 
-    /// Writes the model's files into a new folder `dir`.
+    /// Writes the model's files into a new folder `dir`; the manifest written records each
+    /// blob's CRC-32 (version [`VERSION`]).
     fn write_into(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let mut buf = vec![0u8; 1 << 20];
-        for (k, e) in self.manifest.nets.iter().enumerate() {
+        let mut manifest = self.manifest.clone();
+        manifest.version = VERSION;
+        for (k, e) in manifest.nets.iter_mut().enumerate() {
             let (a, b) = match &self.nets {
                 Nets::Thesis(n) => (
                     blob::write_f32(&n.f32[k], &mut buf).map(|l| buf[..l].to_vec()),
@@ -378,14 +381,21 @@ impl Model {
                     blob::write_q15(&n.q15[k], &mut buf).map(|l| buf[..l].to_vec()),
                 ),
             };
-            for (file, bytes) in [(&e.f32_file, a), (&e.q15_file, b)] {
+            let mut crcs = [0u32; 2];
+            for ((file, bytes), crc) in [(&e.f32_file, a), (&e.q15_file, b)]
+                .into_iter()
+                .zip(&mut crcs)
+            {
                 let p = dir.join(file);
                 let bytes = bytes.map_err(|err| anyhow!("{}: {err}", p.display()))?;
+                *crc = gesticam_core::crc::crc32(&bytes);
                 std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
             }
+            e.f32_crc32 = Some(crcs[0]);
+            e.q15_crc32 = Some(crcs[1]);
         }
         let p = dir.join("model.json");
-        std::fs::write(&p, serde_json::to_string_pretty(&self.manifest)?)
+        std::fs::write(&p, serde_json::to_string_pretty(&manifest)?)
             .with_context(|| format!("writing {}", p.display()))?;
         if !self.curves.is_empty() {
             crate::recognition::plot::loss_curves(
@@ -454,17 +464,34 @@ impl Model {
                 f32: Vec::new(),
                 q15: Vec::new(),
             };
+            // From version 3 each blob's bytes must have the CRC-32 the manifest records: a
+            // blob swapped with another, taken from another model, or damaged is refused.
+            let checked = |p: &Path, want: Option<u32>| -> Result<Vec<u8>> {
+                let bytes = std::fs::read(p).with_context(|| format!("reading {}", p.display()))?;
+                if m.version >= 3 {
+                    let want = want.ok_or_else(|| {
+                        anyhow!("{}: model.json records no checksum for it", p.display())
+                    })?;
+                    let got = gesticam_core::crc::crc32(&bytes);
+                    if got != want {
+                        bail!(
+                            "{}: CRC-32 {got:#010x}, model.json records {want:#010x} (a blob \
+                             of another network or model, or damaged)",
+                            p.display()
+                        );
+                    }
+                }
+                Ok(bytes)
+            };
             for e in &m.nets {
                 let pf = dir.join(&e.f32_file);
-                let bytes =
-                    std::fs::read(&pf).with_context(|| format!("reading {}", pf.display()))?;
+                let bytes = checked(&pf, e.f32_crc32)?;
                 let mut net = Mlp::<I, H1, H2>::ZERO;
                 blob::load_f32(&bytes, &mut net)
                     .map_err(|err| anyhow!("{}: {err}", pf.display()))?;
                 set.f32.push(net);
                 let pq = dir.join(&e.q15_file);
-                let bytes =
-                    std::fs::read(&pq).with_context(|| format!("reading {}", pq.display()))?;
+                let bytes = checked(&pq, e.q15_crc32)?;
                 let mut q = MlpQ15::<I, H1, H2>::ZERO;
                 blob::load_q15(&bytes, &mut q).map_err(|err| anyhow!("{}: {err}", pq.display()))?;
                 set.q15.push(q);
