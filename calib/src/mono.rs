@@ -171,7 +171,8 @@ impl fmt::Display for CalibError {
             CalibError::TooFewViews { found, needed } => {
                 write!(
                     f,
-                    "{found} usable views, calibration needs at least {needed}"
+                    "{found} usable views, calibration needs at least {needed}: fewer do not \
+                     determine fx, fy, cx and cy"
                 )
             }
             CalibError::BadView { view, what } => write!(f, "{view}: {what}"),

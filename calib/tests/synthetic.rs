@@ -282,6 +282,10 @@ fn fewer_than_three_views_are_refused() {
         }
     );
     assert!(e.to_string().contains("at least 3"), "{e}");
+    // one view: the parameters it cannot determine are named
+    let one = views(&left_truth(), &poses()[..1], &mut rng, "one");
+    let e = mono::calibrate(&one, 640, 480, &CalibOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("fx, fy, cx and cy"), "{e}");
 }
 
 /// Five views of a 16x16-point grid (15 mm pitch, 256 points) 600 mm away: one frontal, four
