@@ -29,7 +29,15 @@ pub fn handle(a: &Args) -> Result<()> {
             println!("\npictures of every view in {}", d.display());
         }
         if let Some(p) = &a.out {
-            println!("\nrig written to {}", p.display());
+            let what = if outcome.stereo.is_some() {
+                "rig"
+            } else {
+                "camera file"
+            };
+            println!("\n{what} written to {}", p.display());
+        }
+        if let Some(p) = &a.export_opencv {
+            println!("OpenCV YAML written to {}", p.display());
         }
     }
     Ok(())
