@@ -119,7 +119,7 @@ pub fn load_dir(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
 /// [`load_dir`] with MSRC-12 skeletons turned into the camera feature set when `camera`
 /// (recordings hold their own feature set, checked where a model reads them).
 pub fn load_dir_as(dir: &Path, subjects: &[u32], camera: bool) -> Result<Vec<Sequence>> {
-    let seqs = if msrc12::list_sequences(dir).is_ok() {
+    let seqs = if msrc12::list_sequences_noting(dir).is_ok() {
         load_msrc12_features(dir, subjects, camera)?
     } else {
         crate::recognition::recording::load_dir(dir, subjects)?

@@ -314,11 +314,14 @@ pub fn nearest_frame(frames: &[Frame], time: u64) -> Option<usize> {
     }
 }
 
-/// Every sequence in a folder: the `.csv` / `.csv.gz` files, sorted by name, with their
-/// tagstream (same stem) when present.
-pub fn list_sequences(dir: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>, LoadError> {
+/// The sequences of an MSRC-12 folder, `(csv, tagstream)` in name order, and a note on each file
+/// that is not read as it stands: a sequence present both as `X.csv` and `X.csv.gz` is read
+/// once (the `.csv.gz`), and a sequence without its `X.tagstream` is read with no tags.
+pub fn list_sequences_noting(
+    dir: &Path,
+) -> Result<(Vec<(PathBuf, Option<PathBuf>)>, Vec<String>), LoadError> {
     let rd = std::fs::read_dir(dir).map_err(|e| err(dir, None, format!("cannot list: {e}")))?;
-    let mut out = Vec::new();
+    let mut by_stem: std::collections::BTreeMap<String, Vec<PathBuf>> = Default::default();
     for entry in rd {
         let p = entry
             .map_err(|e| err(dir, None, format!("cannot list: {e}")))?
@@ -328,13 +331,43 @@ pub fn list_sequences(dir: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>, Loa
             .strip_suffix(".csv.gz")
             .or_else(|| name.strip_suffix(".csv"));
         if let Some(stem) = stem {
-            let tags = dir.join(format!("{stem}.tagstream"));
-            out.push((p.clone(), tags.exists().then_some(tags)));
+            by_stem.entry(stem.to_string()).or_default().push(p.clone());
         }
     }
-    out.sort();
+    let mut out = Vec::new();
+    let mut notes = Vec::new();
+    for (stem, mut files) in by_stem {
+        files.sort();
+        // `X.csv` sorts before `X.csv.gz`: keep the last
+        let Some(csv) = files.pop() else { continue };
+        for dup in &files {
+            notes.push(format!(
+                "{}: the same sequence as {}; reading {} only",
+                dup.display(),
+                csv.display(),
+                csv.display()
+            ));
+        }
+        let tags = dir.join(format!("{stem}.tagstream"));
+        if !tags.exists() {
+            notes.push(format!(
+                "{}: no {stem}.tagstream beside it; read with no tags",
+                csv.display()
+            ));
+        }
+        out.push((csv, tags.exists().then_some(tags)));
+    }
     if out.is_empty() {
         return Err(err(dir, None, "no .csv or .csv.gz sequences"));
+    }
+    Ok((out, notes))
+}
+
+/// [`list_sequences_noting`], each note printed to standard error as a warning.
+pub fn list_sequences(dir: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>, LoadError> {
+    let (out, notes) = list_sequences_noting(dir)?;
+    for n in notes {
+        eprintln!("warning: {n}");
     }
     Ok(out)
 }
@@ -386,6 +419,23 @@ mod tests {
             e.contains("timestamp") && e.contains('…') && e.len() < 200,
             "{e}"
         );
+    }
+
+    #[test]
+    fn duplicates_and_missing_tags_are_noted() {
+        let dir = std::env::temp_dir().join(format!("gesticam-msrc-list-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in ["A_p01.csv", "A_p01.csv.gz", "A_p01.tagstream", "B_p01.csv"] {
+            std::fs::write(dir.join(f), b"").unwrap();
+        }
+        let (list, notes) = list_sequences_noting(&dir).unwrap();
+        assert_eq!(list.len(), 2, "{list:?}");
+        assert!(list[0].0.ends_with("A_p01.csv.gz") && list[0].1.is_some());
+        assert!(list[1].0.ends_with("B_p01.csv") && list[1].1.is_none());
+        assert_eq!(notes.len(), 2, "{notes:?}");
+        assert!(notes[0].contains("A_p01.csv:") && notes[0].contains("same sequence"));
+        assert!(notes[1].contains("B_p01.csv") && notes[1].contains("no B_p01.tagstream"));
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
