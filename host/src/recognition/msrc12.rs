@@ -314,12 +314,13 @@ pub fn nearest_frame(frames: &[Frame], time: u64) -> Option<usize> {
     }
 }
 
+/// A sequence's skeleton file and its tagstream, when there is one.
+pub type SequenceFiles = (PathBuf, Option<PathBuf>);
+
 /// The sequences of an MSRC-12 folder, `(csv, tagstream)` in name order, and a note on each file
 /// that is not read as it stands: a sequence present both as `X.csv` and `X.csv.gz` is read
 /// once (the `.csv.gz`), and a sequence without its `X.tagstream` is read with no tags.
-pub fn list_sequences_noting(
-    dir: &Path,
-) -> Result<(Vec<(PathBuf, Option<PathBuf>)>, Vec<String>), LoadError> {
+pub fn list_sequences_noting(dir: &Path) -> Result<(Vec<SequenceFiles>, Vec<String>), LoadError> {
     let rd = std::fs::read_dir(dir).map_err(|e| err(dir, None, format!("cannot list: {e}")))?;
     let mut by_stem: std::collections::BTreeMap<String, Vec<PathBuf>> = Default::default();
     for entry in rd {
@@ -364,7 +365,7 @@ pub fn list_sequences_noting(
 }
 
 /// [`list_sequences_noting`], each note printed to standard error as a warning.
-pub fn list_sequences(dir: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>, LoadError> {
+pub fn list_sequences(dir: &Path) -> Result<Vec<SequenceFiles>, LoadError> {
     let (out, notes) = list_sequences_noting(dir)?;
     for n in notes {
         eprintln!("warning: {n}");
