@@ -71,3 +71,105 @@ pub fn group_lines(text: &str) -> Vec<GroupLine> {
         })
         .collect()
 }
+
+/// Every decoder of gesticam's file formats, by name, on arbitrary bytes: what the fuzz targets
+/// of `tests/fuzz` (libFuzzer, `scripts/fuzz`) drive, and what the stable test
+/// `fuzz_corpus_never_panics` replays the committed seed corpus through. Each returns nothing:
+/// an error or a value are both fine, a panic is the bug.
+pub mod fuzz {
+    use std::path::Path;
+
+    /// The decoders, one fuzz target each (`tests/fuzz/fuzz_targets/<name>.rs`).
+    pub const TARGETS: [&str; 11] = [
+        "skin_blob",
+        "rig_blob",
+        "network_blob",
+        "vectors",
+        "y4m",
+        "msrc12_csv",
+        "tagstream",
+        "recording",
+        "toml_config",
+        "opencv_yaml",
+        "points_csv",
+    ];
+
+    thread_local! {
+        static WORK: std::cell::RefCell<gesticam_host::vectors::WorkBuffers> =
+            std::cell::RefCell::new(gesticam_host::vectors::WorkBuffers::default());
+    }
+
+    /// Runs decoder `target` on `bytes`. Unknown names do nothing.
+    pub fn decode(target: &str, bytes: &[u8]) {
+        let text = || String::from_utf8_lossy(bytes).into_owned();
+        let path = Path::new("fuzz-input");
+        match target {
+            "skin_blob" => {
+                let _ = gesticam_core::skin::SkinModel::from_postcard(bytes);
+            }
+            "rig_blob" => {
+                let _ = gesticam_core::camera::StereoRig::from_postcard(bytes);
+            }
+            "network_blob" => {
+                use gesticam_core::mlp::{Mlp, blob, fixed::MlpQ15};
+                use gesticam_core::vectors::recog::{CAMERA_INPUT, INPUT};
+                let mut f = Box::new(Mlp::<INPUT, 25, 90>::ZERO);
+                let _ = blob::load_f32(bytes, &mut f);
+                let mut c = Box::new(Mlp::<CAMERA_INPUT, 25, 90>::ZERO);
+                let _ = blob::load_f32(bytes, &mut c);
+                let mut q = Box::new(MlpQ15::<INPUT, 25, 90>::ZERO);
+                let _ = blob::load_q15(bytes, &mut q);
+                let _ = blob::read_header(bytes);
+            }
+            "vectors" => {
+                use gesticam_core::vectors::{VectorFile, compute};
+                if let Ok(f) = VectorFile::parse(bytes) {
+                    WORK.with(|w| {
+                        let mut w = w.borrow_mut();
+                        let mut work = w.work();
+                        let mut out = vec![0u8; 1 << 16];
+                        for r in f.records() {
+                            let _ = compute(r.group, r.input, &mut out, &mut work);
+                        }
+                    });
+                }
+            }
+            "y4m" => {
+                let r = gesticam_host::frontend::frames::Y4mReader::from_reader(
+                    Box::new(std::io::Cursor::new(bytes.to_vec())),
+                    path,
+                );
+                if let Ok(mut r) = r {
+                    let mut buf = Vec::new();
+                    while let Ok(true) = r.next_into(&mut buf) {}
+                }
+            }
+            "msrc12_csv" => {
+                let _ = gesticam_host::recognition::msrc12::parse_csv(bytes, path);
+            }
+            "tagstream" => {
+                let _ = gesticam_host::recognition::msrc12::parse_tagstream(bytes, path);
+            }
+            "recording" => {
+                let _ = gesticam_host::recognition::recording::parse(&text(), path);
+            }
+            "toml_config" => {
+                let t = text();
+                let _ = gesticam_host::recognition::train::TrainConfig::from_toml(&t);
+                let _ = toml::from_str::<gesticam_core::pipeline::tracker::TrackerParams>(&t);
+                let _ = toml::from_str::<gesticam_core::background::BackgroundParams>(&t);
+                let _ = gesticam_calib::rig_file::from_toml(&t, path);
+                let _ = gesticam_calib::camera_file::from_toml(&t, path);
+            }
+            "opencv_yaml" => {
+                if let Ok(fs) = gesticam_calib::opencv_yaml::parse(&text(), path) {
+                    let _ = gesticam_calib::opencv_yaml::OpenCvStereo::from_files(&[(fs, path)]);
+                }
+            }
+            "points_csv" => {
+                let _ = gesticam_calib::points_csv::parse(&text(), path);
+            }
+            _ => {}
+        }
+    }
+}

@@ -92,7 +92,7 @@ pub fn load_image(path: &Path) -> Result<YuyvImage> {
 /// A Y4M file read frame by frame (8-bit 4:2:2 or 4:2:0), each frame delivered as packed
 /// YUYV: memory stays one frame whatever the video's length.
 pub struct Y4mReader {
-    dec: y4m::Decoder<std::io::BufReader<std::fs::File>>,
+    dec: y4m::Decoder<Box<dyn std::io::Read>>,
     path: PathBuf,
     width: usize,
     height: usize,
@@ -105,7 +105,12 @@ impl Y4mReader {
     pub fn open(path: &Path) -> Result<Y4mReader> {
         let f =
             std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-        let dec = y4m::decode(std::io::BufReader::new(f))
+        Y4mReader::from_reader(Box::new(std::io::BufReader::new(f)), path)
+    }
+
+    /// Reads a Y4M stream from `r`; `path` names it in errors.
+    pub fn from_reader(r: Box<dyn std::io::Read>, path: &Path) -> Result<Y4mReader> {
+        let dec = y4m::decode(r)
             .map_err(|e| anyhow::anyhow!("{}: not a Y4M stream: {e}", path.display()))?;
         let (w, h) = (dec.get_width(), dec.get_height());
         let vsub = match dec.get_colorspace() {

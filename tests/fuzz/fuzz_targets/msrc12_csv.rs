@@ -1,0 +1,3 @@
+//! Fuzz target `msrc12_csv`: see `gesticam_tests::fuzz::decode`.
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| gesticam_tests::fuzz::decode("msrc12_csv", data));

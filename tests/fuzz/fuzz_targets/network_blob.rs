@@ -1,0 +1,3 @@
+//! Fuzz target `network_blob`: see `gesticam_tests::fuzz::decode`.
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| gesticam_tests::fuzz::decode("network_blob", data));

@@ -1,0 +1,3 @@
+//! Fuzz target `y4m`: see `gesticam_tests::fuzz::decode`.
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| gesticam_tests::fuzz::decode("y4m", data));
