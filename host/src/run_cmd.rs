@@ -84,7 +84,14 @@ pub fn handle(a: &Args) -> Result<()> {
     let (mut l, mut r) = open_pair(&a.left, &a.right, &rig)?;
     let params = load_tracker_params(a.tracker_config.as_deref())?;
     let sm = skin_model(&a.skin)?;
-    let mut events = match &a.events {
+    // Events stream into `<events>.partial` and replace `--events` only when the run ends well:
+    // a failed run leaves an existing file as it was (and its events so far in the partial).
+    let partial = a.events.as_ref().map(|p| {
+        let mut n = p.file_name().unwrap_or_default().to_os_string();
+        n.push(".partial");
+        p.with_file_name(n)
+    });
+    let mut events = match &partial {
         Some(p) => Some(std::io::BufWriter::new(
             std::fs::File::create(p).with_context(|| format!("cannot create {}", p.display()))?,
         )),
@@ -101,7 +108,7 @@ pub fn handle(a: &Args) -> Result<()> {
     let mut count = 0usize;
     let mut decided: Vec<(usize, u8)> = Vec::new();
     // the core's whole pipeline: tracker, camera features, recogniser
-    let (frames, secs) = model.with_camera_recognizer(|rec| {
+    let run = model.with_camera_recognizer(|rec| {
         with_tracker::<2, 1, 1, _>(&rig, (w, h), &sm, &params, |tracker| {
             let mut p = GesturePipeline::new(tracker, rec);
             let (mut fa, mut fb) = (Vec::new(), Vec::new());
@@ -165,10 +172,24 @@ pub fn handle(a: &Args) -> Result<()> {
             }
             Ok((t, secs))
         })
-    })??;
+    });
     bar.finish_and_clear();
-    if let Some(e) = events.as_mut() {
+    let (frames, secs) = match run.and_then(|r| r) {
+        Ok(v) => v,
+        Err(e) => {
+            return Err(match &partial {
+                Some(p) => anyhow::anyhow!(
+                    "{e:#} (the events decided before it are in {})",
+                    p.display()
+                ),
+                None => e,
+            });
+        }
+    };
+    if let (Some(e), Some(p), Some(dst)) = (events.as_mut(), &partial, &a.events) {
         e.flush()?;
+        std::fs::rename(p, dst)
+            .with_context(|| format!("cannot move {} to {}", p.display(), dst.display()))?;
     }
     println!(
         "{count} events in {frames} stereo frames ({:.2} ms per frame, one thread)",

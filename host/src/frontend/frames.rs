@@ -89,10 +89,27 @@ pub fn load_image(path: &Path) -> Result<YuyvImage> {
     })
 }
 
+/// A reader that counts the bytes it has delivered (so a frame cut short by the end of the
+/// stream is told from the end of the stream).
+struct Counting {
+    inner: Box<dyn std::io::Read>,
+    read: std::rc::Rc<std::cell::Cell<u64>>,
+}
+
+impl std::io::Read for Counting {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.read.set(self.read.get() + n as u64);
+        Ok(n)
+    }
+}
+
 /// A Y4M file read frame by frame (8-bit 4:2:2 or 4:2:0), each frame delivered as packed
-/// YUYV: memory stays one frame whatever the video's length.
+/// YUYV: memory stays one frame whatever the video's length. A frame cut short by the end of
+/// the stream is an error.
 pub struct Y4mReader {
-    dec: y4m::Decoder<Box<dyn std::io::Read>>,
+    dec: y4m::Decoder<Counting>,
+    read: std::rc::Rc<std::cell::Cell<u64>>,
     path: PathBuf,
     width: usize,
     height: usize,
@@ -110,8 +127,12 @@ impl Y4mReader {
 
     /// Reads a Y4M stream from `r`; `path` names it in errors.
     pub fn from_reader(r: Box<dyn std::io::Read>, path: &Path) -> Result<Y4mReader> {
-        let dec = y4m::decode(r)
-            .map_err(|e| anyhow::anyhow!("{}: not a Y4M stream: {e}", path.display()))?;
+        let read = std::rc::Rc::new(std::cell::Cell::new(0));
+        let dec = y4m::decode(Counting {
+            inner: r,
+            read: read.clone(),
+        })
+        .map_err(|e| anyhow::anyhow!("{}: not a Y4M stream: {e}", path.display()))?;
         let (w, h) = (dec.get_width(), dec.get_height());
         let vsub = match dec.get_colorspace() {
             y4m::Colorspace::C422 => 1,
@@ -129,6 +150,7 @@ impl Y4mReader {
         }
         Ok(Y4mReader {
             dec,
+            read,
             path: path.to_path_buf(),
             width: w,
             height: h,
@@ -151,9 +173,12 @@ impl Y4mReader {
     /// short by the end of the file is an error naming the file and the frame.
     pub fn next_into(&mut self, out: &mut Vec<u8>) -> Result<bool> {
         let (w, h, vsub) = (self.width, self.height, self.vsub);
+        let before = self.read.get();
         let frame = match self.dec.read_frame() {
             Ok(f) => f,
-            Err(y4m::Error::EOF) => return Ok(false),
+            // the end of the stream at a frame boundary; any byte of a next frame read means
+            // that frame was cut short
+            Err(y4m::Error::EOF) if self.read.get() == before => return Ok(false),
             Err(e) => bail!(
                 "{}: frame {} is cut short or damaged: {e}",
                 self.path.display(),
@@ -348,6 +373,13 @@ mod tests {
             std::fs::write(&p, &bytes[..bytes.len() - 3]).unwrap();
             let e = load_y4m(&p).unwrap_err().to_string();
             assert!(e.contains(&p.display().to_string()), "{e}");
+            // a whole first frame and a second cut short: the second is an error, not dropped
+            let header_len = bytes.iter().position(|&b| b == b'\n').unwrap() + 1;
+            let mut two = bytes.clone();
+            two.extend_from_slice(&bytes[header_len..bytes.len() - 5]);
+            std::fs::write(&p, &two).unwrap();
+            let e = load_y4m(&p).unwrap_err().to_string();
+            assert!(e.contains("frame 2") && e.contains("cut short"), "{e}");
         }
         std::fs::remove_dir_all(&dir).ok();
     }
