@@ -51,30 +51,15 @@ pub fn from_toml(text: &str, path: &Path) -> Result<Camera, RigFileError> {
 
 /// Reads a camera TOML file.
 pub fn load_toml(path: &Path) -> Result<Camera, RigFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| RigFileError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    from_toml(&text, path)
+    from_toml(&crate::rig_file::read_text(path)?, path)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gesticam_core::camera::{Distortion, Extrinsics, Intrinsics};
 
     fn camera() -> Camera {
-        let k = Intrinsics {
-            fx: 536.07,
-            fy: 536.02,
-            cx: 342.37,
-            cy: 235.54,
-            skew: 0.0,
-            distortion: Distortion::from_array([-0.2651, -0.0467, 0.00183, -0.00031, 0.2523]),
-            width: 640,
-            height: 480,
-        };
-        Camera::new(k, Extrinsics::IDENTITY).unwrap()
+        crate::rig_file::tests::rig().left
     }
 
     #[test]

@@ -410,6 +410,14 @@ struct ZhangSystem {
     nrm: Matrix3<f64>,
 }
 
+impl ZhangSystem {
+    /// `σ_{n−1} / σ_1`.
+    fn diversity(&self) -> f64 {
+        let n = self.singular_values.len();
+        self.singular_values[n - 2] / self.singular_values[0].max(1e-300)
+    }
+}
+
 fn zhang_system(
     hs: &[Matrix3<f64>],
     width: u32,
@@ -496,9 +504,7 @@ pub fn view_diversity(
     height: u32,
     estimate_skew: bool,
 ) -> Result<f64, CalibError> {
-    let z = zhang_system(hs, width, height, estimate_skew)?;
-    let n = z.singular_values.len();
-    Ok(z.singular_values[n - 2] / z.singular_values[0].max(1e-300))
+    Ok(zhang_system(hs, width, height, estimate_skew)?.diversity())
 }
 
 /// Zhang's closed-form intrinsics from homographies (computed in coordinates normalised by the
@@ -513,7 +519,7 @@ pub fn zhang_intrinsics(
     let z = zhang_system(hs, width, height, estimate_skew)?;
     let cols = z.singular_values.len();
     let nrm = z.nrm;
-    let diversity = z.singular_values[cols - 2] / z.singular_values[0].max(1e-300);
+    let diversity = z.diversity();
     if !(diversity > min_view_diversity) {
         return Err(CalibError::Degenerate(format!(
             "the board orientations are too alike to determine the intrinsics (Zhang's system \

@@ -188,11 +188,15 @@ pub fn from_toml(text: &str, path: &Path) -> Result<StereoRig, RigFileError> {
 
 /// Reads a rig TOML file.
 pub fn load_toml(path: &Path) -> Result<StereoRig, RigFileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| RigFileError::Io {
+    from_toml(&read_text(path)?, path)
+}
+
+/// A TOML file's text, or the I/O error naming it.
+pub(crate) fn read_text(path: &Path) -> Result<String, RigFileError> {
+    std::fs::read_to_string(path).map_err(|source| RigFileError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
-    from_toml(&text, path)
+    })
 }
 
 /// Writes a rig TOML file.
@@ -239,12 +243,13 @@ pub fn load_blob(path: &Path) -> Result<StereoRig, RigFileError> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use gesticam_core::camera::{Camera, Distortion, Extrinsics, Intrinsics};
     use gesticam_core::math::{Mat3, Vec3};
 
-    fn rig() -> StereoRig {
+    /// Bouguet's left camera (OpenCV's stereo_calib figures) and a right one 100 mm beside it.
+    pub(crate) fn rig() -> StereoRig {
         let k = Intrinsics {
             fx: 536.07,
             fy: 536.02,

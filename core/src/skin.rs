@@ -123,6 +123,14 @@ impl fmt::Display for SkinError {
 
 impl core::error::Error for SkinError {}
 
+/// The whole of `bytes` as one postcard value (trailing bytes are an error).
+fn exact<'de, T: Deserialize<'de>>(bytes: &'de [u8]) -> Result<T, SkinError> {
+    match postcard::take_from_bytes(bytes) {
+        Ok((v, [])) => Ok(v),
+        _ => Err(SkinError::Malformed),
+    }
+}
+
 /// A trained P(skin | Y band, U, V) table.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SkinModel {
@@ -276,11 +284,7 @@ impl SkinModel {
                 let (h, _): (Head, _) =
                     postcard::take_from_bytes(bytes).map_err(|_| SkinError::Malformed)?;
                 shape(1, (h.bins_u, h.bins_v), h.values)?;
-                let (blob, rest): (SkinBlobV1, _) =
-                    postcard::take_from_bytes(bytes).map_err(|_| SkinError::Malformed)?;
-                if !rest.is_empty() {
-                    return Err(SkinError::Malformed);
-                }
+                let blob: SkinBlobV1 = exact(bytes)?;
                 SkinModel::from_q16(1, &blob.prob_q16)
             }
             SKIN_FORMAT_VERSION => {
@@ -296,11 +300,7 @@ impl SkinModel {
                 let (h, _): (Head, _) =
                     postcard::take_from_bytes(bytes).map_err(|_| SkinError::Malformed)?;
                 shape(h.bands_y, (h.bins_u, h.bins_v), h.values)?;
-                let (blob, rest): (SkinBlob, _) =
-                    postcard::take_from_bytes(bytes).map_err(|_| SkinError::Malformed)?;
-                if !rest.is_empty() {
-                    return Err(SkinError::Malformed);
-                }
+                let blob: SkinBlob = exact(bytes)?;
                 SkinModel::from_q16(blob.bands_y as u8, &blob.prob_q16)
             }
             found => Err(SkinError::Version {
@@ -393,23 +393,26 @@ impl<const W: usize> SkinDetector<W> {
 
     fn reblend(&mut self) {
         let use_recent = self.frames >= self.min_frames.max(1);
-        let n = self.trained.bands as usize * BAND_BINS;
-        for (k, out) in self.blended_q8.iter_mut().enumerate().take(n) {
-            let i = k % BAND_BINS;
-            let t = self.trained.prob_q16.get(k).copied().unwrap_or(0) as u32;
-            let t_q8 = (t * 255 + 32767) / 65535;
+        let bands = self.trained.bands as usize;
+        // the recent ratio is per chroma bin: summed over the ring once, used by every band
+        for i in 0..BAND_BINS {
             let (mut s, mut a) = (0u32, 0u32);
             for (rs, ra) in self.ring_skin.iter().zip(&self.ring_all) {
                 s += rs.get(i).copied().unwrap_or(0) as u32;
                 a += ra.get(i).copied().unwrap_or(0) as u32;
             }
-            let v = if use_recent && a > 0 {
-                let r_q8 = (s.min(a) * 255 + a / 2) / a;
-                (self.gamma_q8 * t_q8 + (256 - self.gamma_q8) * r_q8 + 128) >> 8
-            } else {
-                t_q8
-            };
-            *out = v.min(255) as u8;
+            let recent_q8 = (use_recent && a > 0).then(|| (s.min(a) * 255 + a / 2) / a);
+            for k in (0..bands).map(|b| b * BAND_BINS + i) {
+                let t = self.trained.prob_q16.get(k).copied().unwrap_or(0) as u32;
+                let t_q8 = (t * 255 + 32767) / 65535;
+                let v = match recent_q8 {
+                    Some(r_q8) => (self.gamma_q8 * t_q8 + (256 - self.gamma_q8) * r_q8 + 128) >> 8,
+                    None => t_q8,
+                };
+                if let Some(out) = self.blended_q8.get_mut(k) {
+                    *out = v.min(255) as u8;
+                }
+            }
         }
     }
 
@@ -435,9 +438,11 @@ impl<const W: usize> SkinDetector<W> {
                 .zip(fg.chunks_exact(2))
                 .zip(dst.chunks_exact_mut(2))
             {
-                let (u, v, sh) = (s4[1], s4[3], self.band_shift);
-                let p0 = self.blended_q8.get(index(s4[0], u, v, sh)).copied();
-                let p1 = self.blended_q8.get(index(s4[2], u, v, sh)).copied();
+                // the pair shares its chroma bin; each pixel looks it up in its own Y's band
+                let (c, sh) = (bin(s4[1], s4[3]), self.band_shift);
+                let at = |y: u8| ((y as usize) >> sh) * BAND_BINS + c;
+                let p0 = self.blended_q8.get(at(s4[0])).copied();
+                let p1 = self.blended_q8.get(at(s4[2])).copied();
                 d2[0] = if f2[0] == 255 { p0.unwrap_or(0) } else { 0 };
                 d2[1] = if f2[1] == 255 { p1.unwrap_or(0) } else { 0 };
             }

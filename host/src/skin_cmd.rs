@@ -171,7 +171,7 @@ pub fn handle(a: &Args) -> Result<()> {
             };
             t.check()?;
             let samples = skin::load_table(table)?;
-            let thesis = skin::SkinTrain::thesis();
+            let thesis = skin::SkinTrain::THESIS;
             let reference = skin::cross_validate(&samples, *folds, 0.5, &thesis)?;
             let model = skin::cross_validate(&samples, *folds, *threshold, &t)?;
             let selected = if *select {

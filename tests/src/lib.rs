@@ -5,6 +5,31 @@
 
 use std::path::{Path, PathBuf};
 
+/// A temporary folder for one test, removed when dropped: `<tmp>/gesticam-<tag>-<pid>`.
+pub struct Tmp(pub PathBuf);
+
+impl Tmp {
+    /// Creates the folder.
+    pub fn new(tag: &str) -> Tmp {
+        let p = std::env::temp_dir().join(format!("gesticam-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        Tmp(p)
+    }
+
+    /// Writes `bytes` to `name` in the folder; returns its path as text.
+    pub fn file(&self, name: &str, bytes: &[u8]) -> String {
+        let p = self.0.join(name);
+        std::fs::write(&p, bytes).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        p.display().to_string()
+    }
+}
+
+impl Drop for Tmp {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// The folder of the shared vectors.
 pub fn vectors_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("vectors")

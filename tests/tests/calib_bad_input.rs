@@ -8,26 +8,7 @@ use gesticam_calib::points_csv;
 use gesticam_host::calibrate::{CalibrateArgs, execute};
 use std::path::{Path, PathBuf};
 
-struct Tmp(PathBuf);
-
-impl Tmp {
-    fn new(tag: &str) -> Tmp {
-        let p = std::env::temp_dir().join(format!("gesticam-bad-{tag}-{}", std::process::id()));
-        std::fs::create_dir_all(&p).unwrap();
-        Tmp(p)
-    }
-    fn file(&self, name: &str, bytes: &[u8]) -> String {
-        let p = self.0.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p.display().to_string()
-    }
-}
-
-impl Drop for Tmp {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+use gesticam_tests::Tmp;
 
 fn err(args: &[&str]) -> String {
     let mut v = vec!["calibrate"];
@@ -65,7 +46,7 @@ fn noise_png(t: &Tmp) -> String {
 #[test]
 fn image_without_a_board() {
     let Some(d) = data() else { return };
-    let t = Tmp::new("noboard");
+    let t = Tmp::new("bad-noboard");
     let noise = noise_png(&t);
     let mut left = real(&d, &["left01.jpg", "left02.jpg", "left03.jpg"]);
     left.push(noise.clone());
@@ -112,7 +93,7 @@ fn fewer_than_three_views() {
         e.contains(&left[0]) && e.contains("2 of 2 images") && e.contains("at least 3"),
         "{e}"
     );
-    let t = Tmp::new("few");
+    let t = Tmp::new("bad-few");
     let csv = t.file("two.csv", b"view,X,Y,Z,u,v\n0,0,0,0,1,1\n0,1,0,0,2,1\n0,0,1,0,1,2\n0,1,1,0,2,2\n1,0,0,0,1,1\n1,1,0,0,2,1\n1,0,1,0,1,2\n1,1,1,0,2,2\n");
     let e = err(&["--points", &csv, "--image-size", "640x480"]);
     assert!(
@@ -123,7 +104,7 @@ fn fewer_than_three_views() {
 
 #[test]
 fn unreadable_files() {
-    let t = Tmp::new("unreadable");
+    let t = Tmp::new("bad-unreadable");
     let fake = t.file("fake.jpg", b"this is not a jpeg");
     let e = err(&["--left", &fake]);
     assert!(e.contains(&fake) && e.contains("cannot read image"), "{e}");
@@ -171,7 +152,7 @@ fn degenerate_all_parallel_views() {
             }
         })
         .collect();
-    let t = Tmp::new("parallel");
+    let t = Tmp::new("bad-parallel");
     let csv = t.file("parallel.csv", points_csv::to_csv(&views).as_bytes());
     let e = err(&["--points", &csv, "--image-size", "640x480"]);
     assert!(
@@ -182,7 +163,7 @@ fn degenerate_all_parallel_views() {
 
 #[test]
 fn malformed_csv_yaml_toml() {
-    let t = Tmp::new("malformed");
+    let t = Tmp::new("bad-malformed");
     let csv = t.file("bad.csv", b"view,X,Y,Z,u,v\n0,1,2,0,4\n");
     let e = err(&["--points", &csv, "--image-size", "640x480"]);
     assert!(

@@ -48,8 +48,7 @@ fn skin_block_cross_validation_beats_the_uv_histogram() {
     };
     let samples = skin::load_table(&table).unwrap();
     assert_eq!(samples.len(), 122_529);
-    let (_, reference) =
-        skin::cross_validate(&samples, 5, 0.5, &skin::SkinTrain::thesis()).unwrap();
+    let (_, reference) = skin::cross_validate(&samples, 5, 0.5, &skin::SkinTrain::THESIS).unwrap();
     let (folds, pooled) =
         skin::cross_validate(&samples, 5, 0.5, &skin::SkinTrain::default()).unwrap();
     println!(
@@ -213,7 +212,7 @@ fn skin_trains_from_marked_images() {
     mask.save(masks.join("a.png")).unwrap();
     let samples = skin::load_marked(&imgs, &masks).unwrap();
     assert_eq!(samples.len(), 24, "the unmarked row is skipped");
-    let m = skin::train(&samples, &skin::SkinTrain::thesis()).unwrap();
+    let m = skin::train(&samples, &skin::SkinTrain::THESIS).unwrap();
     let (y, u, v) = gesticam_host::frontend::color::rgb_to_yuv(224, 172, 140);
     assert_eq!(m.probability(y, u, v), 1.0);
     assert_eq!(m.probability(90, 128, 128), 0.0);

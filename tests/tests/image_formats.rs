@@ -6,23 +6,9 @@ use gesticam_core::background::BackgroundParams;
 use gesticam_host::data;
 use gesticam_host::frontend::background::{ModelKind, eval};
 use gesticam_host::frontend::frames::{load_image, load_image_rgb};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-struct Tmp(PathBuf);
-
-impl Tmp {
-    fn new(tag: &str) -> Tmp {
-        let p = std::env::temp_dir().join(format!("gesticam-fmt-{tag}-{}", std::process::id()));
-        std::fs::create_dir_all(&p).unwrap();
-        Tmp(p)
-    }
-}
-
-impl Drop for Tmp {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+use gesticam_tests::Tmp;
 
 fn colour() -> image::RgbImage {
     image::RgbImage::from_fn(16, 8, |x, y| {
@@ -32,7 +18,7 @@ fn colour() -> image::RgbImage {
 
 #[test]
 fn every_format_decodes_to_the_same_pixels() {
-    let t = Tmp::new("same");
+    let t = Tmp::new("fmt-same");
     let rgb = colour();
     let grey = image::DynamicImage::ImageRgb8(rgb.clone()).to_luma8();
     let grey_rgb = image::DynamicImage::ImageLuma8(grey.clone()).to_rgb8();
@@ -81,7 +67,7 @@ fn err_of(p: &Path) -> String {
 
 #[test]
 fn broken_images_name_the_file() {
-    let t = Tmp::new("broken");
+    let t = Tmp::new("fmt-broken");
     let rgb = colour();
     for ext in ["bmp", "tif", "png"] {
         let whole = t.0.join(format!("whole.{ext}"));
@@ -117,7 +103,7 @@ fn background_eval_on_bmp_equals_the_originals() {
     let Some(dir) = data::find("background/cdnet-highway", "bmp_background_eval").unwrap() else {
         return;
     };
-    let t = Tmp::new("cdnet-bmp");
+    let t = Tmp::new("fmt-cdnet-bmp");
     let (inp, gt) = (t.0.join("input"), t.0.join("groundtruth"));
     std::fs::create_dir_all(&inp).unwrap();
     std::fs::create_dir_all(&gt).unwrap();
@@ -164,7 +150,7 @@ fn background_eval_on_bmp_equals_the_originals() {
 /// is an error naming it.
 #[test]
 fn background_run_streams_frames_and_names_a_misfit() {
-    let t = Tmp::new("bgrun");
+    let t = Tmp::new("fmt-bgrun");
     let (inp, out) = (t.0.join("in"), t.0.join("out"));
     std::fs::create_dir_all(&inp).unwrap();
     for k in 0..5u32 {
@@ -174,21 +160,7 @@ fn background_run_streams_frames_and_names_a_misfit() {
         .save(inp.join(format!("f{k}.bmp")))
         .unwrap();
     }
-    gesticam_host::frontend::background::run(
-        &inp,
-        &out,
-        ModelKind::Host,
-        BackgroundParams::default(),
-        None,
-    )
-    .unwrap();
-    let masks = std::fs::read_dir(&out).unwrap().count();
-    assert_eq!(masks, 5);
-    image::RgbImage::new(18, 8)
-        .save(inp.join("f9.png"))
-        .unwrap();
-    let e = format!(
-        "{:#}",
+    let run = || {
         gesticam_host::frontend::background::run(
             &inp,
             &out,
@@ -196,7 +168,13 @@ fn background_run_streams_frames_and_names_a_misfit() {
             BackgroundParams::default(),
             None,
         )
-        .unwrap_err()
-    );
+    };
+    run().unwrap();
+    let masks = std::fs::read_dir(&out).unwrap().count();
+    assert_eq!(masks, 5);
+    image::RgbImage::new(18, 8)
+        .save(inp.join("f9.png"))
+        .unwrap();
+    let e = format!("{:#}", run().unwrap_err());
     assert!(e.contains("f9.png") && e.contains("18x8"), "{e}");
 }

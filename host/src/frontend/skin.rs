@@ -174,11 +174,6 @@ impl SkinTrain {
         smooth_radius: 0,
     };
 
-    /// [`SkinTrain::THESIS`].
-    pub fn thesis() -> Self {
-        SkinTrain::THESIS
-    }
-
     /// Checks the ranges.
     pub fn check(&self) -> Result<()> {
         if ![1, 2, 4].contains(&self.bands) {

@@ -180,7 +180,7 @@ fn build_stage(s: &SceneSettings, motions: &[Motion]) -> Result<Stage> {
     }
     let samples = skin::load_table(&s.skin_table)?;
     // The clothes check: chroma never skin at any luminance (the one-band model).
-    let skin_model = skin::train(&samples, &skin::SkinTrain::thesis())?;
+    let skin_model = skin::train(&samples, &skin::SkinTrain::THESIS)?;
     Ok(Stage {
         rigs,
         views,

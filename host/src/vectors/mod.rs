@@ -459,8 +459,9 @@ fn tracker_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::
     Ok(())
 }
 
-/// The roles of the `pipeline` vectors' networks.
-pub const PIPELINE_ROLES: [Role; 3] = [
+/// The roles of the seeded networks of the `gestures` and `pipeline` vectors: a body gesture,
+/// a left-hand gesture, preparation.
+pub const SEEDED_ROLES: [Role; 3] = [
     Role::Gesture {
         gesture: 0,
         hand: Hand::Body,
@@ -472,13 +473,28 @@ pub const PIPELINE_ROLES: [Role; 3] = [
     Role::Preparation,
 ];
 
-/// The seeded networks of the `pipeline` vectors, one per [`PIPELINE_ROLES`].
+/// The seeded networks of the `pipeline` vectors, one per [`SEEDED_ROLES`].
 pub fn pipeline_nets() -> Vec<Box<recog::CameraNet>> {
     let mut rng = Pcg32::seed_from_u64(30);
-    PIPELINE_ROLES
+    SEEDED_ROLES
         .iter()
         .map(|_| random_net::<{ recog::CAMERA_INPUT }>(&mut rng))
         .collect()
+}
+
+/// Decision rules with one threshold and refractory period for every gesture and nothing
+/// else: no phase, either hand, no delay, no per-gesture periods, no smoothing.
+fn plain_decider(threshold: f32, refractory_frames: u32) -> DeciderConfig<{ recog::GESTURES }> {
+    DeciderConfig {
+        threshold: [threshold; recog::GESTURES],
+        refractory_frames,
+        use_phase: false,
+        rule: [HandRule::Either; recog::GESTURES],
+        delay_frames: 0,
+        gesture_refractory_frames: [0; recog::GESTURES],
+        gesture_early_frames: [0; recog::GESTURES],
+        smoothing: 0.0,
+    }
 }
 
 /// The settings of the `pipeline` vectors: windows every frame (so the tracker scene's frames
@@ -493,16 +509,7 @@ pub fn pipeline_settings() -> recog::RecogSettings<CAMERA_FEATURES> {
             min_interval_frames: 1,
         },
         norm: PoseNorm::IDENTITY,
-        decider: DeciderConfig {
-            threshold: [0.2; recog::GESTURES],
-            refractory_frames: 2,
-            use_phase: false,
-            rule: [HandRule::Either; recog::GESTURES],
-            delay_frames: 0,
-            gesture_refractory_frames: [0; recog::GESTURES],
-            gesture_early_frames: [0; recog::GESTURES],
-            smoothing: 0.0,
-        },
+        decider: plain_decider(0.2, 2),
         ensemble: 1,
     }
 }
@@ -522,7 +529,7 @@ fn pipeline_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow:
         let n = blob::write_f32(&*n, &mut buf).map_err(|_| VectorError::OutputFull)?;
         blobs.push(buf[..n].to_vec());
     }
-    let nets: Vec<(Role, &[u8])> = PIPELINE_ROLES
+    let nets: Vec<(Role, &[u8])> = SEEDED_ROLES
         .iter()
         .zip(&blobs)
         .map(|(r, b)| (*r, b.as_slice()))
@@ -677,17 +684,7 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
             Some(f)
         })
         .collect();
-    let roles = [
-        Role::Gesture {
-            gesture: 0,
-            hand: Hand::Body,
-        },
-        Role::Gesture {
-            gesture: 4,
-            hand: Hand::Left,
-        },
-        Role::Preparation,
-    ];
+    let roles = SEEDED_ROLES;
     // the motion gate of the synthetic sequences
     let gate = GateConfig {
         lower: 0.3,
@@ -734,16 +731,7 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
         fixed: false,
         gate: GateConfig::default(),
         norm: PoseNorm::IDENTITY,
-        decider: DeciderConfig {
-            threshold: [0.5; recog::GESTURES],
-            refractory_frames: 5,
-            use_phase: false,
-            rule: [HandRule::Either; recog::GESTURES],
-            delay_frames: 0,
-            gesture_refractory_frames: [0; recog::GESTURES],
-            gesture_early_frames: [0; recog::GESTURES],
-            smoothing: 0.0,
-        },
+        decider: plain_decider(0.5, 5),
         ensemble: 1,
     };
     let bad_role = [(
@@ -1027,7 +1015,7 @@ mod tests {
             { recog::GESTURES },
             { recog::MAX_NETS },
             Mean<'_, recog::CameraNet>,
-        >::new(s.norm, s.gate, &means, &PIPELINE_ROLES, s.decider)
+        >::new(s.norm, s.gate, &means, &SEEDED_ROLES, s.decider)
         .unwrap();
         let (features, events) =
             with_tracker::<2, 1, 1, _>(&rig, (w, h), &skin, &TrackerParams::default(), |tr| {

@@ -303,10 +303,10 @@ mod tests {
 
     #[test]
     fn unknown_names_list_the_presets() {
-        let e = preset("round12").unwrap_err().to_string();
+        let e = preset("no-such-preset").unwrap_err().to_string();
         for p in PRESETS {
             assert!(e.contains(p.name), "{e}");
         }
-        assert!(e.contains("\"round12\""), "{e}");
+        assert!(e.contains("\"no-such-preset\""), "{e}");
     }
 }
