@@ -50,6 +50,12 @@ pub struct TrackParams {
     /// the tracker, leaving no room for the hands; two hands crossing share a blob for a few
     /// frames only, and keep their hypotheses.
     pub merge_after_frames: u16,
+    /// The support ellipse's semi-axes are at least this, pixels (default 0: the ellipse of
+    /// the hypothesis's own pixels, the thesis). A small or fast skin object whose 2-σ ellipse
+    /// misses the next frame's blob is otherwise found again by a new, young hypothesis each
+    /// frame while the old one coasts unsupported; pixels are still assigned by the
+    /// hypotheses' own ellipses.
+    pub min_support_px: f32,
 }
 
 impl Default for TrackParams {
@@ -59,6 +65,7 @@ impl Default for TrackParams {
             ellipse_scale: 2.0,
             support_at_rest: true,
             merge_after_frames: 10,
+            min_support_px: 0.0,
         }
     }
 }
@@ -120,12 +127,13 @@ impl core::error::Error for TrackError {}
 
 /// `(a, b, c)` with `D² = a·dx² + 2b·dx·dy + c·dy²`, the inverse of `s²(Σ + floor·I)`.
 fn inverse_form(e: &Ellipse, scale: f32) -> (f32, f32, f32) {
+    inverse_form_floored(e, scale, COV_FLOOR)
+}
+
+/// [`inverse_form`] with the covariance floor `floor` (px², at least [`COV_FLOOR`]).
+fn inverse_form_floored(e: &Ellipse, scale: f32, floor: f32) -> (f32, f32, f32) {
     let s2 = scale * scale;
-    let (xx, xy, yy) = (
-        (e.cxx + COV_FLOOR) * s2,
-        e.cxy * s2,
-        (e.cyy + COV_FLOOR) * s2,
-    );
+    let (xx, xy, yy) = ((e.cxx + floor) * s2, e.cxy * s2, (e.cyy + floor) * s2);
     let det = (xx * yy - xy * xy).max(1e-6);
     (yy / det, -xy / det, xx / det)
 }
@@ -143,6 +151,9 @@ impl<const H: usize> Tracker<H> {
     pub fn new(params: TrackParams) -> Result<Self, TrackError> {
         if !(params.ellipse_scale.is_finite() && params.ellipse_scale > 0.0) {
             return Err(TrackError::BadParameter("ellipse_scale"));
+        }
+        if !(params.min_support_px.is_finite() && (0.0..=100.0).contains(&params.min_support_px)) {
+            return Err(TrackError::BadParameter("min_support_px"));
         }
         Ok(Tracker {
             hyps: heapless::Vec::new(),
@@ -181,6 +192,15 @@ impl<const H: usize> Tracker<H> {
             };
         }
         let n_old = self.hyps.len();
+        // the support ellipses: semi-axes of at least `min_support_px`
+        let floor = {
+            let r = self.params.min_support_px / self.params.ellipse_scale;
+            COV_FLOOR.max(r * r)
+        };
+        let mut sup = [(0.0f32, 0.0f32, 0.0f32); H];
+        for (f, h) in sup.iter_mut().zip(self.hyps.iter()) {
+            *f = inverse_form_floored(&h.ellipse, self.params.ellipse_scale, floor);
+        }
         let form = |p: &(f32, f32, (f32, f32, f32)), cx: f32, cy: f32, x: f32, y: f32| {
             let (dx, dy) = (x - cx, y - cy);
             let (a, b, c) = p.2;
@@ -212,7 +232,8 @@ impl<const H: usize> Tracker<H> {
                 }
                 let (xf, yf) = (x as f32, y as f32);
                 for (hi, p) in pred.iter().enumerate().take(n_old) {
-                    if d2h(hi, p, xf, yf) <= 1.0 {
+                    let ps = (p.0, p.1, sup[hi]);
+                    if d2h(hi, &ps, xf, yf) <= 1.0 {
                         if let Some(s) = support.get_mut(b).and_then(|r| r.get_mut(hi)) {
                             *s += 1;
                         }
@@ -572,5 +593,33 @@ mod tests {
             step(&mut tr, &[(20.0, 20.0, 4.0), (60.0, 20.0, 4.0)]);
         }
         assert_eq!(ids(&tr), [(1, 20), (2, 60)]);
+    }
+
+    #[test]
+    fn a_support_floor_keeps_a_small_fast_object_on_its_hypothesis() {
+        for (min_support_px, created) in [(0.0, 1), (8.0, 0)] {
+            let p = TrackParams {
+                min_support_px,
+                ..Default::default()
+            };
+            let mut tr = Tracker::<8>::new(p).unwrap();
+            step(&mut tr, &[(20.0, 20.0, 2.0)]);
+            step(&mut tr, &[(20.0, 20.0, 2.0)]);
+            // a jump of 6 px (the prediction stays put): beyond the 2-σ ellipse of a
+            // 2-px disc, within an 8-px floor
+            let s = step(&mut tr, &[(26.0, 20.0, 2.0)]);
+            assert_eq!(s.created, created, "min_support_px {min_support_px}");
+            let live: Vec<_> = ids(&tr).into_iter().filter(|&(_, x)| x == 26).collect();
+            assert_eq!(live.len(), 1);
+            assert_eq!(live[0].0 == 1, created == 0, "{live:?}");
+        }
+        assert_eq!(
+            Tracker::<8>::new(TrackParams {
+                min_support_px: f32::NAN,
+                ..Default::default()
+            })
+            .unwrap_err(),
+            TrackError::BadParameter("min_support_px")
+        );
     }
 }

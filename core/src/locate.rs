@@ -109,9 +109,123 @@ pub struct LocateParams {
     /// centroids disagree by about a pixel (their outlines are segmented independently), and a
     /// pixel of disparity is 10 % of the depth at 3 m with a 10 cm baseline at 320 px.
     pub refine_px: u32,
+    /// The hand's end of an elongated skin object ([`Method::Stereo`]): a hand's object whose
+    /// ellipse is at least [`LocateParams::hand_extremity_min_ratio`] times longer than wide —
+    /// a bare forearm and its hand in one blob — is taken not at its centroid but this many
+    /// `(σ_major − σ_minor)` along its major axis, away from the shoulder, in both cameras,
+    /// then triangulated there (0 = off, the centroid; 0 by default).
+    pub hand_extremity: f32,
+    /// How elongated (σ_major / σ_minor) a hand's object must be for
+    /// [`LocateParams::hand_extremity`] (2.5): a hand alone is about 2:1.
+    pub hand_extremity_min_ratio: f32,
 }
 
+/// A locator parameter outside its range.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct BadLocateParameter {
+    /// The field.
+    pub name: &'static str,
+    /// Its allowed values.
+    pub range: &'static str,
+}
+
+impl core::fmt::Display for BadLocateParameter {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "locate parameter {} must be {}", self.name, self.range)
+    }
+}
+
+impl core::error::Error for BadLocateParameter {}
+
 impl LocateParams {
+    /// Checks every field's range (NaN is never in range).
+    pub fn validate(&self) -> Result<(), BadLocateParameter> {
+        let fin = |v: f32, lo: f32, hi: f32| v.is_finite() && v >= lo && v <= hi;
+        let checks: [(bool, &'static str, &'static str); 20] = [
+            (self.min_age <= 1000, "min_age", "0..=1000"),
+            (self.min_hypotheses <= 64, "min_hypotheses", "0..=64"),
+            (
+                fin(self.max_ray_gap_mm, 1e-3, 1e4),
+                "max_ray_gap_mm",
+                "in (0, 10000] mm",
+            ),
+            (
+                fin(self.min_depth_mm, 0.0, 1e5),
+                "min_depth_mm",
+                "in [0, 100000] mm",
+            ),
+            (
+                fin(self.max_depth_mm, 0.0, 1e5) && self.max_depth_mm > self.min_depth_mm,
+                "max_depth_mm",
+                "above min_depth_mm, at most 100000 mm",
+            ),
+            (
+                fin(self.ceiling_mm, 1.0, 1e5),
+                "ceiling_mm",
+                "in [1, 100000] mm",
+            ),
+            (
+                (1..=MAX_LOCATE_PARTICLES as u32).contains(&self.particles),
+                "particles",
+                "1..=512",
+            ),
+            (
+                (1..=MAX_LOCATE_PARTICLES as u32).contains(&self.particles_converged),
+                "particles_converged",
+                "1..=512",
+            ),
+            (fin(self.t_w_px, 1e-3, 1e4), "t_w_px", "in (0, 10000] px"),
+            (fin(self.w_min, 0.0, 1.0), "w_min", "in [0, 1]"),
+            (fin(self.w_max, 1e-6, 1.0), "w_max", "in (0, 1]"),
+            (
+                fin(self.jitter_mm, 0.0, 1e4),
+                "jitter_mm",
+                "in [0, 10000] mm",
+            ),
+            (
+                fin(self.depth_smoothing, 0.0, 0.99),
+                "depth_smoothing",
+                "in [0, 0.99]",
+            ),
+            (
+                fin(self.head_depth_smoothing, 0.0, 0.99),
+                "head_depth_smoothing",
+                "in [0, 0.99]",
+            ),
+            (
+                fin(self.depth_jump_mm, 1e-3, 1e5),
+                "depth_jump_mm",
+                "in (0, 100000] mm",
+            ),
+            (
+                fin(self.head_offset_mm, -1e3, 1e3) && fin(self.hand_offset_mm, -1e3, 1e3),
+                "head_offset_mm/hand_offset_mm",
+                "in [-1000, 1000] mm",
+            ),
+            (
+                fin(self.min_hand_head_mm, 0.0, 1e4) && fin(self.swap_margin_mm, 0.0, 1e4),
+                "min_hand_head_mm/swap_margin_mm",
+                "in [0, 10000] mm",
+            ),
+            (self.refine_px <= 16, "refine_px", "0..=16"),
+            (
+                fin(self.hand_extremity, 0.0, 5.0),
+                "hand_extremity",
+                "in [0, 5]",
+            ),
+            (
+                fin(self.hand_extremity_min_ratio, 1.0, 100.0),
+                "hand_extremity_min_ratio",
+                "in [1, 100]",
+            ),
+        ];
+        match checks.iter().find(|c| !c.0) {
+            Some(&(_, name, range)) => Err(BadLocateParameter { name, range }),
+            None => Ok(()),
+        }
+    }
+
     /// A hypothesis counts once it has lived [`LocateParams::min_age`] frames and is supported
     /// this frame.
     fn ripe(&self, h: &Hypothesis) -> bool {
@@ -143,6 +257,8 @@ impl Default for LocateParams {
             min_hand_head_mm: 200.0,
             swap_margin_mm: 150.0,
             refine_px: 4,
+            hand_extremity: 0.0,
+            hand_extremity_min_ratio: 2.5,
         }
     }
 }
@@ -376,6 +492,46 @@ fn refine_match(
     let s = best as f32 - radius as f32 + delta;
     let pr = [q0[0] + s * e[0], q0[1] + s * e[1]];
     rig.triangulate(pl, pr).ok().map(|(x, _)| x)
+}
+
+/// Where a shoulder is guessed from the head's skin centroid, for the direction of a hand's
+/// extremity ([`LocateParams::hand_extremity`]): this far below it, mm …
+pub const SHOULDER_GUESS_DROP_MM: f32 = 250.0;
+/// … and this far to its side, mm.
+pub const SHOULDER_GUESS_SIDE_MM: f32 = 180.0;
+
+/// The point `k·(σ_major − σ_minor)` from the ellipse's centre along its major axis, on the side
+/// away from `from` (pixels), when the ellipse is at least `min_ratio` times longer than wide.
+fn extremity(
+    e: &crate::blobs::Ellipse,
+    from: [f32; 2],
+    k: f32,
+    min_ratio: f32,
+) -> Option<[f32; 2]> {
+    let (a, b, c) = (e.cxx, e.cxy, e.cyy);
+    let mid = 0.5 * (a + c);
+    let r = libm::sqrtf(0.25 * (a - c) * (a - c) + b * b);
+    let (l1, l2) = (mid + r, (mid - r).max(0.0));
+    let (s1, s2) = (libm::sqrtf(l1), libm::sqrtf(l2));
+    if !(s1 > 0.0) || s1 < min_ratio * s2 {
+        return None;
+    }
+    // the major axis: (b, l1 − a) or, when that vanishes, (l1 − c, b)
+    let (mut ux, mut uy) = if libm::fabsf(b) + libm::fabsf(l1 - a) > libm::fabsf(l1 - c) {
+        (b, l1 - a)
+    } else {
+        (l1 - c, b)
+    };
+    let n = libm::sqrtf(ux * ux + uy * uy);
+    if !(n > 1e-6) {
+        return None;
+    }
+    (ux, uy) = (ux / n, uy / n);
+    if (e.cx - from[0]) * ux + (e.cy - from[1]) * uy < 0.0 {
+        (ux, uy) = (-ux, -uy);
+    }
+    let d = k * (s1 - s2);
+    Some([e.cx + d * ux, e.cy + d * uy])
 }
 
 /// How far `x` lies from the left camera's ray through `head`, mm.
@@ -632,8 +788,37 @@ impl Locator {
                 self.depth[t] = None;
             }
             self.ids[t] = ids;
-            let x = match &skin {
-                Some(m) if p.refine_px > 0 => refine_match(rig, m, &a, x, p.refine_px).unwrap_or(x),
+            // a hand's elongated object (a bare forearm with it): its end away from the shoulder
+            let tip = (t != Target::Head as usize && p.hand_extremity > 0.0)
+                .then_some(head_now)
+                .flatten()
+                .and_then(|h| {
+                    let left_dir = crate::body::BodyFrame::new(yaw_hint_rad).left;
+                    let side = if t == Target::LeftHand as usize {
+                        1.0
+                    } else {
+                        -1.0
+                    };
+                    let shoulder = h
+                        .add(Vec3::new(0.0, SHOULDER_GUESS_DROP_MM, 0.0))
+                        .add(left_dir.scale(side * SHOULDER_GUESS_SIDE_MM));
+                    let (sl, sr) = (
+                        rig.left.project(shoulder).ok()?,
+                        rig.right.project(shoulder).ok()?,
+                    );
+                    let (k, q) = (p.hand_extremity, p.hand_extremity_min_ratio);
+                    let (el, er) = (
+                        extremity(&a.ellipse, sl, k, q)?,
+                        extremity(&b.ellipse, sr, k, q)?,
+                    );
+                    let (x, gap) = rig.triangulate(el, er).ok()?;
+                    (gap <= p.max_ray_gap_mm && in_room(rig, &p, x)).then_some(x)
+                });
+            let x = match (&skin, tip) {
+                (_, Some(x)) => x,
+                (Some(m), None) if p.refine_px > 0 => {
+                    refine_match(rig, m, &a, x, p.refine_px).unwrap_or(x)
+                }
                 _ => x,
             };
             let x = self.settle(t, rig, x);
@@ -1047,5 +1232,94 @@ mod tests {
             }
             assert!(in_room(&rig, &p, x), "{t:?} at {x:?} outside the room");
         }
+    }
+
+    #[test]
+    fn validation_names_the_field_out_of_range() {
+        assert_eq!(LocateParams::default().validate(), Ok(()));
+        for (p, name) in [
+            (
+                LocateParams {
+                    max_ray_gap_mm: f32::NAN,
+                    ..LocateParams::default()
+                },
+                "max_ray_gap_mm",
+            ),
+            (
+                LocateParams {
+                    refine_px: 17,
+                    ..LocateParams::default()
+                },
+                "refine_px",
+            ),
+            (
+                LocateParams {
+                    depth_smoothing: 1.0,
+                    ..LocateParams::default()
+                },
+                "depth_smoothing",
+            ),
+            (
+                LocateParams {
+                    hand_extremity: -0.5,
+                    ..LocateParams::default()
+                },
+                "hand_extremity",
+            ),
+            (
+                LocateParams {
+                    max_depth_mm: 500.0,
+                    ..LocateParams::default()
+                },
+                "max_depth_mm",
+            ),
+        ] {
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.name, name);
+            assert!(std::format!("{e}").contains(name));
+        }
+    }
+
+    #[test]
+    fn the_extremity_of_an_elongated_ellipse_lies_away_from_the_shoulder() {
+        let bar = Ellipse {
+            cx: 100.0,
+            cy: 50.0,
+            cxx: 100.0,
+            cxy: 0.0,
+            cyy: 4.0,
+        };
+        // σ 10 and 2 px: 1.0 · (10 − 2) px along x, on the far side from the shoulder
+        assert_eq!(extremity(&bar, [80.0, 40.0], 1.0, 2.5), Some([108.0, 50.0]));
+        assert_eq!(extremity(&bar, [130.0, 60.0], 1.0, 2.5), Some([92.0, 50.0]));
+        // turned 90°: along y
+        let up = Ellipse {
+            cxx: 4.0,
+            cyy: 100.0,
+            ..bar
+        };
+        let q = extremity(&up, [100.0, 90.0], 1.5, 2.5).unwrap();
+        assert!(
+            (q[0] - 100.0).abs() < 1e-4 && (q[1] - 38.0).abs() < 1e-4,
+            "{q:?}"
+        );
+        // a diagonal bar: along (1, 1)/√2
+        let diag = Ellipse {
+            cxx: 52.0,
+            cxy: 48.0,
+            cyy: 52.0,
+            ..bar
+        };
+        let q = extremity(&diag, [90.0, 40.0], 1.0, 2.5).unwrap();
+        let d = 8.0 / core::f32::consts::SQRT_2;
+        assert!(
+            (q[0] - 100.0 - d).abs() < 1e-3 && (q[1] - 50.0 - d).abs() < 1e-3,
+            "{q:?}"
+        );
+        // a hand alone (2:1) or a round blob: the centroid stays
+        let hand = Ellipse { cxx: 16.0, ..bar };
+        assert_eq!(extremity(&hand, [80.0, 40.0], 1.0, 2.5), None);
+        let round = Ellipse { cxx: 4.0, ..bar };
+        assert_eq!(extremity(&round, [80.0, 40.0], 1.0, 2.5), None);
     }
 }

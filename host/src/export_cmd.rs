@@ -31,6 +31,7 @@ pub struct Args {
 
 /// Runs `gesticam export-recording`.
 pub fn handle(a: &Args) -> Result<()> {
+    crate::output::refuse_clashes(&[("--out", &a.out)], &[("--msrc12", &a.msrc12)])?;
     if a.features != THESIS && a.features != FULL {
         bail!("--features must be {THESIS} or {FULL}");
     }

@@ -20,6 +20,7 @@ pub mod calibrate;
 pub mod cli;
 pub mod data;
 pub mod frontend;
+pub mod notes;
 pub mod output;
 pub mod recognition;
 pub mod synth;

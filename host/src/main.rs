@@ -12,6 +12,10 @@ use gesticam_host::{
 #[derive(Parser)]
 #[command(version, about)]
 struct Cli {
+    /// Treat every loader warning as an error: a duplicate or untagged sequence, a file named
+    /// like no data set, a non-image in a frame folder, an image whose board is not found.
+    #[arg(long, global = true)]
+    strict: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -52,7 +56,13 @@ enum Command {
 
 fn main() {
     gesticam_host::cli::quiet_on_broken_pipe();
-    if let Err(e) = run(Cli::parse().command) {
+    let cli = Cli::parse();
+    gesticam_host::notes::set_strict(cli.strict);
+    let mut command = cli.command;
+    if let Command::Calibrate(a) = &mut command {
+        a.strict = cli.strict;
+    }
+    if let Err(e) = run(command) {
         // one line (the causes joined), no backtrace: what a user of a command expects
         eprintln!("error: {e:#}");
         std::process::exit(1);

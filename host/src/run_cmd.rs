@@ -79,6 +79,26 @@ pub fn camera_model(path: &std::path::Path) -> Result<Model> {
 
 /// Runs `gesticam run`.
 pub fn handle(a: &Args) -> Result<()> {
+    let mut outputs: Vec<(&str, &std::path::Path)> = Vec::new();
+    if let Some(e) = &a.events {
+        outputs.push(("--events", e));
+    }
+    if let Some(d) = &a.draw {
+        outputs.push(("--draw", d));
+    }
+    let mut inputs: Vec<(&str, &std::path::Path)> = vec![
+        ("--left", &a.left),
+        ("--right", &a.right),
+        ("--rig", &a.rig),
+        ("--model", &a.model),
+    ];
+    if let Some(c) = &a.tracker_config {
+        inputs.push(("--tracker-config", c));
+    }
+    if let Some(t) = &a.truth {
+        inputs.push(("--truth", t));
+    }
+    crate::output::refuse_clashes(&outputs, &inputs)?;
     let model = camera_model(&a.model)?;
     let rig = crate::synth::load_rig(&a.rig)?;
     let (mut l, mut r) = open_pair(&a.left, &a.right, &rig)?;

@@ -142,6 +142,9 @@ pub fn load_tracker_params(path: Option<&std::path::Path>) -> Result<TrackerPara
         t.arms
             .validate()
             .map_err(|e| anyhow::anyhow!("{}: [arms]: {e}", p.display()))?;
+        t.locate
+            .validate()
+            .map_err(|e| anyhow::anyhow!("{}: [locate]: {e}", p.display()))?;
     }
     Ok(t)
 }
@@ -191,6 +194,19 @@ pub fn handle(a: &Args) -> Result<()> {
             skin,
             config,
         } => {
+            let mut outputs: Vec<(&str, &std::path::Path)> = Vec::new();
+            if let Some(o) = out {
+                outputs.push(("--out", o));
+            }
+            if let Some(d) = draw {
+                outputs.push(("--draw", d));
+            }
+            let mut inputs: Vec<(&str, &std::path::Path)> =
+                vec![("--left", left), ("--right", right), ("--rig", rig)];
+            if let Some(c) = config {
+                inputs.push(("--config", c));
+            }
+            crate::output::refuse_clashes(&outputs, &inputs)?;
             let rig = crate::synth::load_rig(rig)?;
             let (mut l, mut r) = crate::tracker::scenes::open_pair(left, right, &rig)?;
             let params = load_tracker_params(config.as_deref())?;
@@ -214,6 +230,7 @@ pub fn handle(a: &Args) -> Result<()> {
             skin,
             config,
         } => {
+            crate::output::refuse_clashes(&[("--out", out)], &[("--scenes", scenes)])?;
             let scene = Scene::open(scenes)?;
             let params = load_tracker_params(config.as_deref())?;
             let sm = skin_model(skin)?;
@@ -299,6 +316,19 @@ pub fn handle(a: &Args) -> Result<()> {
                     r.hand_depth_bias_mm,
                     r.hand_across_median_mm
                 );
+                let by: Vec<String> = crate::tracker::eval::Condition::ALL
+                    .iter()
+                    .filter_map(|c| r.conditions.get(c.key()).map(|x| (c.key(), x)))
+                    .map(|(k, x)| {
+                        format!(
+                            "{k} {} hands, wrist {:.0} mm, {:.1} % found",
+                            x.hands,
+                            x.wrist_median_mm,
+                            100.0 * x.hands_found
+                        )
+                    })
+                    .collect();
+                println!("by what the truth shows of each hand: {}", by.join("; "));
                 let reacquired = if r.reacquire_frames.is_nan() {
                     "no dropped frames".to_string()
                 } else {

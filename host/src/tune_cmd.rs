@@ -34,6 +34,15 @@ pub struct Args {
 /// Runs `gesticam tune`: the model's decision settings chosen again on other labelled
 /// sequences (the networks unchanged).
 pub fn handle(a: &Args) -> Result<()> {
+    let mut inputs: Vec<(&str, &std::path::Path)> =
+        vec![("--model", &a.on.model), ("--msrc12", &a.on.msrc12)];
+    if let Some(v) = &a.with_validation {
+        inputs.push(("--with-validation", v));
+    }
+    if let Some(g) = &a.grids {
+        inputs.push(("--grids", g));
+    }
+    crate::output::refuse_clashes(&[("--out", &a.out)], &inputs)?;
     // `load` refuses a folder without sequences of the subjects asked for, naming both
     let (mut model, _, mut seqs) = a.on.open()?;
     if let Some(dir) = &a.with_validation {

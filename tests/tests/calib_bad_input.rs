@@ -10,10 +10,18 @@ use std::path::{Path, PathBuf};
 
 use gesticam_tests::Tmp;
 
-fn err(args: &[&str]) -> String {
+/// `gesticam calibrate ARGS`, where `--strict` (a global flag of `gesticam`) sets the
+/// arguments' `strict`.
+fn parse(args: &[&str]) -> CalibrateArgs {
     let mut v = vec!["calibrate"];
-    v.extend_from_slice(args);
-    let a = CalibrateArgs::try_parse_from(v).unwrap();
+    v.extend(args.iter().filter(|a| **a != "--strict"));
+    let mut a = CalibrateArgs::try_parse_from(v).unwrap();
+    a.strict = args.contains(&"--strict");
+    a
+}
+
+fn err(args: &[&str]) -> String {
+    let a = parse(args);
     let e = format!("{:#}", execute(&a).unwrap_err());
     println!("{e}");
     e

@@ -28,10 +28,10 @@ fn run(dir: &Path, extra: &[&str]) -> Outcome {
         &left,
         "--right",
         &right,
-        "--strict",
     ];
     args.extend_from_slice(extra);
-    let a = CalibrateArgs::try_parse_from(args).unwrap();
+    let mut a = CalibrateArgs::try_parse_from(args).unwrap();
+    a.strict = true;
     execute(&a).unwrap().unwrap()
 }
 
@@ -65,15 +65,15 @@ fn matches_opencv_reference_with_its_window() {
         .iter()
         .map(|side| {
             let p = dir.join(format!("{side}*.jpg")).display().to_string();
-            let a = CalibrateArgs::try_parse_from([
+            let mut a = CalibrateArgs::try_parse_from([
                 "calibrate",
                 "--left",
                 &p,
-                "--strict",
                 "--subpix-half-window",
                 "11",
             ])
             .unwrap();
+            a.strict = true;
             execute(&a).unwrap().unwrap().cameras.remove(0)
         })
         .collect();

@@ -11,7 +11,7 @@ fn ik_then_fk_reproduces_msrc12_arms() {
     let Some(dir) = gesticam_host::data::find("msrc12", "msrc12_kinematics").unwrap() else {
         return;
     };
-    let seqs = msrc12::list_sequences(&dir).unwrap();
+    let seqs = msrc12::list_sequences(&dir).unwrap().sequences;
     let mut errors: Vec<f32> = Vec::new();
     let (mut frames, mut gaps, mut degenerate_torso) = (0usize, 0usize, 0usize);
     let mut unreachable: std::collections::BTreeMap<String, usize> = Default::default();

@@ -119,7 +119,8 @@ fn model_round_trip_and_refusals() {
     assert!(tp as usize * 2 > tags, "{tp} of {tags} tags found");
 
     // every blob's CRC-32 is in the manifest: two swapped blobs, or an int16 blob from
-    // another model, are refused naming the file; a version-2 manifest (no checksums) loads
+    // another model, are refused naming the file; a version-2 manifest (no checksums) loads,
+    // and there the blobs' own roles (GCNN version 2) refuse the swap
     {
         let j: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("model.json")).unwrap())
@@ -160,6 +161,16 @@ fn model_round_trip_and_refusals() {
         }
         std::fs::write(swapped.join("model.json"), j.to_string()).unwrap();
         Model::load(&swapped).unwrap();
+        // without checksums in the manifest, each blob's own role still refuses a swap
+        std::fs::write(&a, &bb).unwrap();
+        std::fs::write(&b, &ba).unwrap();
+        let e = format!("{:#}", Model::load(&swapped).err().unwrap());
+        assert!(
+            e.contains(&m.manifest.nets[0].f32_file)
+                && e.contains("holds the network of")
+                && e.contains("model.json puts"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&swapped).ok();
         std::fs::remove_dir_all(&od).ok();
     }

@@ -68,6 +68,8 @@ pub enum TrackerError {
     FrontEnd(FrontEndError),
     /// The arm tracker's parameters.
     Arms(ArmError),
+    /// The locator's parameters.
+    Locate(crate::locate::BadLocateParameter),
     /// A lent buffer is too small.
     Buffer {
         /// Which.
@@ -90,6 +92,7 @@ impl fmt::Display for TrackerError {
             ),
             TrackerError::FrontEnd(e) => write!(f, "front end: {e}"),
             TrackerError::Arms(e) => write!(f, "{e}"),
+            TrackerError::Locate(e) => write!(f, "{e}"),
             TrackerError::Buffer { what, needed } => {
                 write!(f, "tracker buffer {what} needs {needed} values")
             }
@@ -200,6 +203,7 @@ impl<'a, const K: usize, const C: usize, const L: usize> StereoTracker<'a, K, C,
             });
         }
         let arms = ArmTracker::new(p.arms).map_err(TrackerError::Arms)?;
+        p.locate.validate().map_err(TrackerError::Locate)?;
         Ok(StereoTracker {
             rig,
             p: *p,

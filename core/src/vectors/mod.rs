@@ -37,9 +37,9 @@ pub mod tracker;
 
 /// Magic bytes of a vector file.
 pub const MAGIC: [u8; 4] = *b"GCVT";
-/// Format version of the vector file (5: skin models carry their luminance bands; see
-/// CHANGELOG.md).
-pub const VERSION: u16 = 5;
+/// Format version of the vector file (6: the front end's `min_support_px` and the tracker
+/// parameters' new fields; 5: skin models carry their luminance bands; see CHANGELOG.md).
+pub const VERSION: u16 = 6;
 /// Header size in bytes.
 pub const HEADER_LEN: usize = 20;
 /// Record header size in bytes.
@@ -697,7 +697,7 @@ mod tests {
             .map(|r| r.expected[0])
             .collect();
         assert!(
-            codes.contains(&5) && codes.contains(&3) && codes.contains(&4),
+            codes.contains(&5) && codes.contains(&3) && codes.contains(&4) && codes.contains(&9),
             "{codes:?}"
         );
     }

@@ -61,6 +61,7 @@ pub fn blob_error_code(e: &BlobError) -> u8 {
         BlobError::DataLength { .. } => 6,
         BlobError::NonFinite { .. } => 7,
         BlobError::OutputFull => 8,
+        BlobError::Checksum { .. } => 9,
     }
 }
 

@@ -91,8 +91,9 @@ pub struct CalibrateArgs {
     /// Print one JSON object instead of the report.
     #[arg(long)]
     pub json: bool,
-    /// Fail when any image's board is not found (default: report it and go on).
-    #[arg(long)]
+    /// Fail when any image's board is not found (default: report it and go on). On the
+    /// command line this is the global `gesticam --strict`.
+    #[arg(skip)]
     pub strict: bool,
     /// Sub-pixel window half size (the window is 2n+1 square; OpenCV's winSize is this n).
     #[arg(long, default_value_t = 5)]

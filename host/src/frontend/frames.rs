@@ -44,24 +44,42 @@ pub fn load_image_rgb(path: &Path) -> Result<image::RgbImage> {
     Ok(img.to_rgb8())
 }
 
-/// The image files of a folder, sorted by name.
+/// The image files of a folder, sorted by name. Other files (not of the
+/// [`IMAGE_EXTENSIONS`]) are left out with one note naming the first and their count
+/// ([`crate::notes::note`]: an error with `--strict`); sub-folders are not looked into.
 pub fn image_files(dir: &Path) -> Result<Vec<PathBuf>> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot list {}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()))
-        })
-        .collect();
+    let mut v = Vec::new();
+    let mut other = Vec::new();
+    for e in std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))? {
+        let p = e
+            .with_context(|| format!("cannot list {}", dir.display()))?
+            .path();
+        let is_image = p
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()));
+        if is_image {
+            v.push(p);
+        } else if !p.is_dir() {
+            other.push(p);
+        }
+    }
     v.sort();
+    other.sort();
     if v.is_empty() {
         bail!(
             "{}: no images (looked for {})",
             dir.display(),
             IMAGE_EXTENSIONS.join(", ")
         );
+    }
+    if let Some(first) = other.first() {
+        crate::notes::note(format!(
+            "{}: {} file(s) that are not images left out, first {}",
+            dir.display(),
+            other.len(),
+            first.display()
+        ))?;
     }
     Ok(v)
 }

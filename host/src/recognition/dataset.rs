@@ -92,16 +92,39 @@ pub fn load_msrc12(dir: &Path, subjects: &[u32]) -> Result<Vec<Sequence>> {
     load_msrc12_features(dir, subjects, false)
 }
 
-/// [`load_msrc12`] with the camera feature set when `camera`.
+/// [`load_msrc12`] with the camera feature set when `camera`. A `.csv` whose name carries no
+/// `_pNN` subject is noted ([`crate::notes::note`]) and left out; one line on standard error
+/// gives the counts read and skipped.
 pub fn load_msrc12_features(dir: &Path, subjects: &[u32], camera: bool) -> Result<Vec<Sequence>> {
-    let list = msrc12::list_sequences(dir)?;
-    let chosen: Vec<(PathBuf, Option<PathBuf>)> = list
-        .into_iter()
-        .filter(|(c, _)| subject_of(c).is_some_and(|s| subjects.contains(&s)))
-        .collect();
+    let listing = msrc12::list_sequences(dir)?;
+    let mut tally = listing.tally.clone();
+    let mut chosen: Vec<(PathBuf, Option<PathBuf>)> = Vec::new();
+    let mut without_tags = 0;
+    for (c, t) in &listing.sequences {
+        match subject_of(c) {
+            Some(s) if subjects.contains(&s) => {
+                without_tags += usize::from(t.is_none());
+                chosen.push((c.clone(), t.clone()));
+            }
+            Some(_) => {}
+            None => {
+                crate::notes::note(format!(
+                    "{}: no _pNN subject in the name; left out",
+                    c.display()
+                ))?;
+                tally.skip("not named _pNN");
+            }
+        }
+    }
     if chosen.is_empty() {
         bail!("{}: no sequences of subjects {subjects:?}", dir.display());
     }
+    tally.read = chosen.len();
+    let what = format!(
+        "sequences ({without_tags} without tags; {} listed in the folder)",
+        listing.sequences.len()
+    );
+    eprintln!("{}: {}", dir.display(), tally.summary(&what));
     chosen
         .iter()
         .map(|(c, t)| load_msrc12_as(c, t.as_deref(), camera))

@@ -317,12 +317,28 @@ pub fn nearest_frame(frames: &[Frame], time: u64) -> Option<usize> {
 /// A sequence's skeleton file and its tagstream, when there is one.
 pub type SequenceFiles = (PathBuf, Option<PathBuf>);
 
+/// What listing an MSRC-12 folder found: the sequences to read, a note on each file not read as
+/// it stands, and the counts.
+#[derive(Clone, Debug, Default)]
+pub struct Listing {
+    /// `(csv, tagstream)` in name order.
+    pub sequences: Vec<SequenceFiles>,
+    /// One line per file read otherwise than as it stands or left out, naming it.
+    pub notes: Vec<String>,
+    /// Sequences listed, and files left out by reason.
+    pub tally: crate::notes::Tally,
+    /// Sequences listed without a tagstream (read with no tags).
+    pub without_tags: usize,
+}
+
 /// The sequences of an MSRC-12 folder, `(csv, tagstream)` in name order, and a note on each file
 /// that is not read as it stands: a sequence present both as `X.csv` and `X.csv.gz` is read
-/// once (the `.csv.gz`), and a sequence without its `X.tagstream` is read with no tags.
-pub fn list_sequences_noting(dir: &Path) -> Result<(Vec<SequenceFiles>, Vec<String>), LoadError> {
+/// once (the `.csv.gz`), a sequence without its `X.tagstream` is read with no tags, and a
+/// `.tagstream` with no sequence beside it is left out.
+pub fn list_sequences_noting(dir: &Path) -> Result<Listing, LoadError> {
     let rd = std::fs::read_dir(dir).map_err(|e| err(dir, None, format!("cannot list: {e}")))?;
     let mut by_stem: std::collections::BTreeMap<String, Vec<PathBuf>> = Default::default();
+    let mut tagstreams = Vec::new();
     for entry in rd {
         let p = entry
             .map_err(|e| err(dir, None, format!("cannot list: {e}")))?
@@ -333,44 +349,60 @@ pub fn list_sequences_noting(dir: &Path) -> Result<(Vec<SequenceFiles>, Vec<Stri
             .or_else(|| name.strip_suffix(".csv"));
         if let Some(stem) = stem {
             by_stem.entry(stem.to_string()).or_default().push(p.clone());
+        } else if let Some(stem) = name.strip_suffix(".tagstream") {
+            tagstreams.push((stem.to_string(), p.clone()));
         }
     }
-    let mut out = Vec::new();
-    let mut notes = Vec::new();
+    let mut l = Listing::default();
+    let stems: std::collections::BTreeSet<String> = by_stem.keys().cloned().collect();
     for (stem, mut files) in by_stem {
         files.sort();
         // `X.csv` sorts before `X.csv.gz`: keep the last
         let Some(csv) = files.pop() else { continue };
         for dup in &files {
-            notes.push(format!(
+            l.notes.push(format!(
                 "{}: the same sequence as {}; reading {} only",
                 dup.display(),
                 csv.display(),
                 csv.display()
             ));
+            l.tally.skip("duplicate");
         }
         let tags = dir.join(format!("{stem}.tagstream"));
         if !tags.exists() {
-            notes.push(format!(
+            l.notes.push(format!(
                 "{}: no {stem}.tagstream beside it; read with no tags",
                 csv.display()
             ));
+            l.without_tags += 1;
         }
-        out.push((csv, tags.exists().then_some(tags)));
+        l.sequences.push((csv, tags.exists().then_some(tags)));
     }
-    if out.is_empty() {
+    tagstreams.sort();
+    for (stem, p) in tagstreams {
+        if !stems.contains(&stem) {
+            l.notes.push(format!(
+                "{}: no {stem}.csv or {stem}.csv.gz beside it; left out",
+                p.display()
+            ));
+            l.tally.skip("tagstream without its sequence");
+        }
+    }
+    if l.sequences.is_empty() {
         return Err(err(dir, None, "no .csv or .csv.gz sequences"));
     }
-    Ok((out, notes))
+    l.tally.read = l.sequences.len();
+    Ok(l)
 }
 
-/// [`list_sequences_noting`], each note printed to standard error as a warning.
-pub fn list_sequences(dir: &Path) -> Result<Vec<SequenceFiles>, LoadError> {
-    let (out, notes) = list_sequences_noting(dir)?;
-    for n in notes {
-        eprintln!("warning: {n}");
+/// [`list_sequences_noting`], each note said through [`crate::notes::note`] (a warning, or an
+/// error with `--strict`).
+pub fn list_sequences(dir: &Path) -> anyhow::Result<Listing> {
+    let l = list_sequences_noting(dir)?;
+    for n in &l.notes {
+        crate::notes::note(n)?;
     }
-    Ok(out)
+    Ok(l)
 }
 
 #[cfg(test)]
@@ -429,13 +461,21 @@ mod tests {
         for f in ["A_p01.csv", "A_p01.csv.gz", "A_p01.tagstream", "B_p01.csv"] {
             std::fs::write(dir.join(f), b"").unwrap();
         }
-        let (list, notes) = list_sequences_noting(&dir).unwrap();
+        std::fs::write(dir.join("C_p01.tagstream"), b"").unwrap();
+        let l = list_sequences_noting(&dir).unwrap();
+        let (list, notes) = (l.sequences, l.notes);
         assert_eq!(list.len(), 2, "{list:?}");
         assert!(list[0].0.ends_with("A_p01.csv.gz") && list[0].1.is_some());
         assert!(list[1].0.ends_with("B_p01.csv") && list[1].1.is_none());
-        assert_eq!(notes.len(), 2, "{notes:?}");
+        assert_eq!(notes.len(), 3, "{notes:?}");
         assert!(notes[0].contains("A_p01.csv:") && notes[0].contains("same sequence"));
         assert!(notes[1].contains("B_p01.csv") && notes[1].contains("no B_p01.tagstream"));
+        assert!(notes[2].contains("C_p01.tagstream") && notes[2].contains("left out"));
+        assert_eq!(l.without_tags, 1);
+        assert_eq!(
+            l.tally.summary("sequences"),
+            "read 2 sequences; skipped 2 (1 duplicate, 1 tagstream without its sequence)"
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 

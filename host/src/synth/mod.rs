@@ -610,17 +610,25 @@ pub fn scene_rig(dir: &Path) -> Result<StereoRig> {
 
 /// The sequences of a scene folder: the `NAME` of every `NAME.truth.jsonl`, sorted.
 pub fn scene_sequences(dir: &Path) -> Result<Vec<String>> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot list {}", dir.display()))?
-        .filter_map(|e| e.ok())
-        .filter_map(|e| {
-            e.file_name()
-                .to_str()
-                .and_then(|n| n.strip_suffix(".truth.jsonl"))
-                .map(str::to_string)
-        })
-        .collect();
+    let mut v = Vec::new();
+    let mut streams = Vec::new();
+    for e in std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))? {
+        let e = e.with_context(|| format!("cannot list {}", dir.display()))?;
+        let name = e.file_name().to_string_lossy().to_string();
+        if let Some(n) = name.strip_suffix(".truth.jsonl") {
+            v.push(n.to_string());
+        } else if let Some(n) = name.strip_suffix(".left.y4m") {
+            streams.push(n.to_string());
+        }
+    }
     v.sort();
+    streams.sort();
+    for s in streams.iter().filter(|s| !v.contains(s)) {
+        crate::notes::note(format!(
+            "{}: no {s}.truth.jsonl beside it; left out",
+            dir.join(format!("{s}.left.y4m")).display()
+        ))?;
+    }
     if v.is_empty() {
         bail!(
             "{}: no rendered sequences (NAME.truth.jsonl)",
@@ -635,13 +643,18 @@ pub fn read_truth(dir: &Path, name: &str) -> Result<Vec<TruthFrame>> {
     let p: PathBuf = dir.join(format!("{name}.truth.jsonl"));
     let text =
         std::fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))?;
-    text.lines()
+    let frames: Vec<TruthFrame> = text
+        .lines()
         .enumerate()
         .map(|(i, l)| {
             serde_json::from_str(l)
                 .with_context(|| format!("{}:{}: not a truth frame", p.display(), i + 1))
         })
-        .collect()
+        .collect::<Result<_>>()?;
+    if frames.is_empty() {
+        bail!("{}: no truth frames (empty)", p.display());
+    }
+    Ok(frames)
 }
 
 #[cfg(test)]

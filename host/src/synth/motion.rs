@@ -120,9 +120,15 @@ fn load_msrc12(
     per_gesture: u32,
     only: &[u8],
 ) -> Result<Vec<Motion>> {
-    let list = msrc12::list_sequences(dir)?;
+    let list = msrc12::list_sequences(dir)?.sequences;
     let mut taken = [0u32; 13];
     let mut out = Vec::new();
+    for (csv, _) in list.iter().filter(|(c, _)| subject_of(c).is_none()) {
+        crate::notes::note(format!(
+            "{}: no _pNN subject in the name; left out",
+            csv.display()
+        ))?;
+    }
     for s in subjects {
         for (csv, tags) in list.iter().filter(|(c, _)| subject_of(c) == Some(*s)) {
             let g = gesture_of(csv)

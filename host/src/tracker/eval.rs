@@ -5,8 +5,10 @@
 //! body yaw (degrees) over the frames after each sequence's first convergence (frames with a
 //! person, not dropped); `converge_frames`, the median number of frames from the person's entry
 //! (the first frame with a truth skeleton) to the first converged pose; `reacquire_frames`, the
-//! median number of frames from the end of a run of dropped frames until both wrists are again
-//! within [`REACQUIRED_MM`] of the truth.
+//! median number of frames from the end of a run of dropped frames until both wrists are back
+//! at the sequence's usual accuracy: each within the larger of [`REACQUIRED_MM`] and its median
+//! error over the scored frames before the first drop. `conditions` splits the wrist error and
+//! the hands found by what the truth shows of each hand ([`Condition`]).
 
 use super::frontend_eval::OwnedBuffers;
 use super::scenes::{Scene, StereoSequence};
@@ -24,8 +26,90 @@ use gesticam_core::pipeline::tracker::{
 use gesticam_core::skin::SkinModel;
 use serde::Serialize;
 
-/// A wrist within this of the truth counts as reacquired, mm.
+/// A wrist within this of the truth (or within its usual error, when that is larger) counts
+/// as reacquired, mm.
 pub const REACQUIRED_MM: f32 = 100.0;
+
+/// The two hands closer than this in space count as together ([`Condition::Together`]), mm.
+pub const TOGETHER_MM: f32 = 200.0;
+
+/// What the truth shows of one hand in one scored frame; a hand is scored under the first of
+/// these that holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Condition {
+    /// No skin pixel of the hand shows in at least one camera (behind the body, the other arm
+    /// or out of view).
+    Hidden,
+    /// The hands are crossed: their order along the shoulder line is the reverse of the
+    /// shoulders'.
+    Crossed,
+    /// The hands are within [`TOGETHER_MM`] of each other (not crossed).
+    Together,
+    /// None of these.
+    Clear,
+}
+
+impl Condition {
+    /// Every condition, in the order they are tested.
+    pub const ALL: [Condition; 4] = [
+        Condition::Hidden,
+        Condition::Crossed,
+        Condition::Together,
+        Condition::Clear,
+    ];
+
+    /// Its JSON key.
+    pub fn key(self) -> &'static str {
+        match self {
+            Condition::Hidden => "hidden",
+            Condition::Crossed => "crossed",
+            Condition::Together => "together",
+            Condition::Clear => "clear",
+        }
+    }
+
+    /// The condition of hand `side` (0 left, 1 right) in a truth frame with a skeleton.
+    pub fn of(tr: &TruthFrame, side: usize) -> Condition {
+        let name = ["hand_left", "hand_right"][side];
+        let hidden = tr.skin_regions.as_ref().is_some_and(|r| {
+            [&r.left, &r.right]
+                .iter()
+                .any(|m| m.get(name).is_none_or(|g| g.pixels == 0))
+        });
+        if hidden {
+            return Condition::Hidden;
+        }
+        let Some(j) = &tr.joints_mm else {
+            return Condition::Clear;
+        };
+        let v = |k: &str| j.get(k).map(|a| Vec3::from_array(*a));
+        if let (Some(hl), Some(hr), Some(sl), Some(sr)) = (
+            v("hand_left"),
+            v("hand_right"),
+            v("shoulder_left"),
+            v("shoulder_right"),
+        ) {
+            if hl.sub(hr).dot(sl.sub(sr)) < 0.0 {
+                return Condition::Crossed;
+            }
+            if hl.sub(hr).norm() < TOGETHER_MM {
+                return Condition::Together;
+            }
+        }
+        Condition::Clear
+    }
+}
+
+/// The wrist error and the hands found under one [`Condition`].
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ConditionReport {
+    /// Hands scored under it (a frame scores two).
+    pub hands: usize,
+    /// Median wrist error of those hands, mm.
+    pub wrist_median_mm: f64,
+    /// Fraction of them located within [`FOUND_MM`].
+    pub hands_found: f64,
+}
 
 /// One frame's pose as `track run` writes it (a JSON line).
 #[derive(Clone, Debug, Serialize)]
@@ -100,6 +184,9 @@ pub struct TrackReport {
     /// Fraction of the scored frames' hands (two per frame) that the locator put within
     /// [`FOUND_MM`] of that hand's truth: the located median alone hides the hands not found.
     pub hands_found: f64,
+    /// The wrist error and hands found by what the truth shows of each hand
+    /// ([`Condition::key`] → its report).
+    pub conditions: std::collections::BTreeMap<&'static str, ConditionReport>,
 }
 
 /// A located hand this close to its truth counts as found ([`TrackReport::hands_found`]), mm.
@@ -133,6 +220,8 @@ struct Errors {
     hand_across: Vec<f64>,
     hand_bias: Vec<f64>,
     hands_found: usize,
+    /// Per [`Condition`] (in [`Condition::ALL`] order): wrist errors and hands found.
+    by_condition: [(Vec<f64>, usize); 4],
     converge: Vec<f64>,
     reacquire: Vec<f64>,
     frames: usize,
@@ -251,6 +340,9 @@ fn score_sequence<const K: usize, const C: usize, const L: usize>(
     let entry = truth.iter().position(|t| t.joints_mm.is_some());
     let mut first: Option<usize> = None;
     let mut drop_end: Option<usize> = None;
+    // each wrist's errors before the first drop: its usual accuracy
+    let mut before_drop: [Vec<f64>; 2] = Default::default();
+    let mut usual: Option<[f64; 2]> = None;
     let name = seq.name.clone();
     let (n, secs) = run_stream::<K, C, L>(
         &scene.rig,
@@ -264,6 +356,10 @@ fn score_sequence<const K: usize, const C: usize, const L: usize>(
                 .with_context(|| format!("{name}: no truth for frame {t}"))?;
             if tr.dropped {
                 drop_end = Some(t + 1);
+                if usual.is_none() {
+                    let bar = f64::from(REACQUIRED_MM);
+                    usual = Some([0, 1].map(|i| median(&mut before_drop[i]).max(bar)));
+                }
                 return Ok(());
             }
             let (Some(pose), Some(j)) = (out.pose, &tr.joints_mm) else {
@@ -282,23 +378,42 @@ fn score_sequence<const K: usize, const C: usize, const L: usize>(
                 dist(pose.wrists_mm[0], j["wrist_left"]),
                 dist(pose.wrists_mm[1], j["wrist_right"]),
             ];
-            if let Some(end) = drop_end
-                && we.iter().all(|&x| x <= f64::from(REACQUIRED_MM))
-            {
-                e.reacquire.push((t - end) as f64);
-                drop_end = None;
+            match (drop_end, usual) {
+                (Some(end), Some(bar)) if we[0] <= bar[0] && we[1] <= bar[1] => {
+                    e.reacquire.push((t - end) as f64);
+                    drop_end = None;
+                }
+                (_, None) => {
+                    before_drop[0].push(we[0]);
+                    before_drop[1].push(we[1]);
+                }
+                _ => {}
             }
             e.wrist.extend(we);
             e.elbow.push(dist(pose.elbows_mm[0], j["elbow_left"]));
             e.elbow.push(dist(pose.elbows_mm[1], j["elbow_right"]));
             e.head.push(dist(pose.head_mm, j["head"]));
             let o = scene.rig.left.centre_mm();
-            for (t, name) in [
+            for (side, (t, name)) in [
                 (Target::LeftHand, "hand_left"),
                 (Target::RightHand, "hand_right"),
-            ] {
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let c = Condition::of(tr, side);
+                let slot =
+                    &mut e.by_condition[Condition::ALL.iter().position(|k| *k == c).unwrap_or(3)];
+                slot.0.push(we[side]);
+                let truth = Vec3::from_array(j[name]);
+                if out
+                    .located
+                    .position(t)
+                    .is_some_and(|x| x.sub(truth).norm() <= FOUND_MM)
+                {
+                    slot.1 += 1;
+                }
                 if let Some(x) = out.located.position(t) {
-                    let truth = Vec3::from_array(j[name]);
                     let d = x.sub(truth);
                     let ray = truth
                         .sub(o)
@@ -323,6 +438,7 @@ fn score_sequence<const K: usize, const C: usize, const L: usize>(
             Ok(())
         },
     )?;
+    seq.check_frames(n)?;
     if first.is_none() {
         e.never += 1;
     }
@@ -372,6 +488,21 @@ pub fn eval(
         hand_across_median_mm: median(&mut e.hand_across),
         hand_depth_bias_mm: median(&mut e.hand_bias),
         hands_found: e.hands_found as f64 / (2 * e.head.len()).max(1) as f64,
+        conditions: Condition::ALL
+            .iter()
+            .zip(e.by_condition.iter_mut())
+            .map(|(c, (w, found))| {
+                let hands = w.len();
+                (
+                    c.key(),
+                    ConditionReport {
+                        hands,
+                        wrist_median_mm: median(w),
+                        hands_found: *found as f64 / hands.max(1) as f64,
+                    },
+                )
+            })
+            .collect(),
     })
 }
 

@@ -274,6 +274,7 @@ fn run_sequence<const K: usize, const C: usize, const L: usize>(
         }
         t += 1;
     }
+    seq.check_frames(t)?;
     Ok(t)
 }
 

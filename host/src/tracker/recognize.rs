@@ -100,7 +100,7 @@ pub fn scene_sequences(
                 frames.push(tf.push(o));
                 Ok(())
             };
-            match kind {
+            let (n, _) = match kind {
                 ModelKind::Host => run_stream::<3, 3, 8>(
                     &scene.rig,
                     &mut seq.left,
@@ -126,6 +126,7 @@ pub fn scene_sequences(
                     |t, _, _, o| each(t, o),
                 )?,
             };
+            seq.check_frames(n)?;
             frames
         };
         out.push(Sequence {

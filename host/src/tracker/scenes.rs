@@ -85,3 +85,17 @@ impl Scene {
         })
     }
 }
+
+impl StereoSequence {
+    /// Refuses a sequence whose streams held `frames` frames but whose truth has another count.
+    pub fn check_frames(&self, frames: usize) -> Result<()> {
+        if frames != self.truth.len() {
+            bail!(
+                "{}: the streams hold {frames} frames but its truth has {} (NAME.truth.jsonl must have one line per frame)",
+                self.name,
+                self.truth.len()
+            );
+        }
+        Ok(())
+    }
+}

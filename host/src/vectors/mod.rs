@@ -446,6 +446,14 @@ fn tracker_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::
     b.add(Group::Tracker, |wr| {
         tracker::encode_tracker(wr, &rig, &particles, &skin, w, h, &refs[..8])
     })?;
+    // the measured options that are not defaults: support ellipses of at least 6 px, and the
+    // hand's end of an elongated skin object
+    let mut options = params;
+    options.frontend.track.min_support_px = 6.0;
+    options.locate.hand_extremity = 1.5;
+    b.add(Group::Tracker, |wr| {
+        tracker::encode_tracker(wr, &rig, &options, &skin, w, h, &refs[..8])
+    })?;
     // refusals: a rig for another size, parameters the tracker refuses
     let other = rig.scaled_to(64, 48)?;
     b.add(Group::Tracker, |wr| {
@@ -526,7 +534,8 @@ fn pipeline_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow:
     let mut buf = vec![0u8; 1 << 16];
     let mut blobs = Vec::new();
     for n in pipeline_nets() {
-        let n = blob::write_f32(&*n, &mut buf).map_err(|_| VectorError::OutputFull)?;
+        let n = blob::write_f32(&*n, blob::BlobId::UNSPECIFIED, &mut buf)
+            .map_err(|_| VectorError::OutputFull)?;
         blobs.push(buf[..n].to_vec());
     }
     let nets: Vec<(Role, &[u8])> = SEEDED_ROLES
@@ -579,7 +588,8 @@ pub fn bundled_member_nets() -> anyhow::Result<(recog::RecogSettings<CAMERA_FEAT
     let mut buf = vec![0u8; 1 << 16];
     let mut nets = Vec::new();
     for (entry, net) in m.nets.iter().zip(&set.f32).step_by(e) {
-        let n = blob::write_f32(net, &mut buf).map_err(|_| VectorError::OutputFull)?;
+        let n = blob::write_f32(net, blob::BlobId::UNSPECIFIED, &mut buf)
+            .map_err(|_| VectorError::OutputFull)?;
         nets.push((entry.role, buf[..n].to_vec()));
     }
     if m.norm_mean.len() != CAMERA_FEATURES || m.norm_inv_std.len() != CAMERA_FEATURES {
@@ -626,15 +636,17 @@ fn blobs_of(m: &recog::BoardNet) -> Result<(Vec<u8>, Vec<u8>), VectorError> {
     let mut q = Box::new(recog::BoardNetQ::ZERO);
     quantize(m, &mut q).map_err(|_| VectorError::BadInput)?;
     let mut buf = vec![0u8; 1 << 16];
-    let n = blob::write_f32(m, &mut buf).map_err(|_| VectorError::OutputFull)?;
+    let n = blob::write_f32(m, blob::BlobId::UNSPECIFIED, &mut buf)
+        .map_err(|_| VectorError::OutputFull)?;
     let f = buf[..n].to_vec();
-    let n = blob::write_q15(&q, &mut buf).map_err(|_| VectorError::OutputFull)?;
+    let n = blob::write_q15(&q, blob::BlobId::UNSPECIFIED, &mut buf)
+        .map_err(|_| VectorError::OutputFull)?;
     Ok((f, buf[..n].to_vec()))
 }
 
 /// Synthetic vectors of the recognition groups: seeded random networks, random and extreme
 /// windows, a synthetic pose sequence with gaps and NaN, and refused blobs (another shape,
-/// another version, truncated).
+/// another version, truncated, a damaged parameter).
 fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> {
     let nets: Vec<Box<recog::BoardNet>> = (0..3)
         .map(|_| random_net::<{ recog::INPUT }>(rng))
@@ -658,12 +670,24 @@ fn recog_synthetic(b: &mut Builder, rng: &mut Pcg32) -> Result<(), VectorError> 
     let mut small = gesticam_core::mlp::Mlp::<10, 25, 90>::ZERO;
     small.l1.bias[0] = 1.0;
     let mut buf = vec![0u8; 1 << 16];
-    let n = blob::write_f32(&small, &mut buf).map_err(|_| VectorError::OutputFull)?;
+    let n = blob::write_f32(&small, blob::BlobId::UNSPECIFIED, &mut buf)
+        .map_err(|_| VectorError::OutputFull)?;
     let other_shape = buf[..n].to_vec();
     let mut other_version = blobs[0].0.clone();
-    other_version[4] = 2;
+    other_version[4] = 3;
     let truncated = blobs[0].0[..blobs[0].0.len() / 2].to_vec();
-    for bad in [&other_shape, &other_version, &truncated, &blobs[0].1] {
+    // one parameter byte changed: its CRC-32 no longer matches the header's
+    let mut damaged = blobs[0].0.clone();
+    if let Some(x) = damaged.last_mut() {
+        *x ^= 0x01;
+    }
+    for bad in [
+        &other_shape,
+        &other_version,
+        &truncated,
+        &blobs[0].1,
+        &damaged,
+    ] {
         b.add(Group::MlpF32, |w| recog::encode_f32(w, bad, &windows[..2]))?;
     }
     // a synthetic pose sequence: slow and fast sinusoids, a gap, a NaN pose, a jump
@@ -804,9 +828,11 @@ pub fn generate_trained(
     let mut blobs = Vec::new();
     let mut buf = vec![0u8; 1 << 16];
     for (_, f, q) in nets {
-        let n = blob::write_f32(*f, &mut buf).map_err(|_| VectorError::OutputFull)?;
+        let n = blob::write_f32(*f, blob::BlobId::UNSPECIFIED, &mut buf)
+            .map_err(|_| VectorError::OutputFull)?;
         let fb = buf[..n].to_vec();
-        let n = blob::write_q15(*q, &mut buf).map_err(|_| VectorError::OutputFull)?;
+        let n = blob::write_q15(*q, blob::BlobId::UNSPECIFIED, &mut buf)
+            .map_err(|_| VectorError::OutputFull)?;
         blobs.push((fb, buf[..n].to_vec()));
     }
     for (fb, qb) in &blobs {

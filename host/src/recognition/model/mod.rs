@@ -366,19 +366,21 @@ impl Model {
         let mut buf = vec![0u8; 1 << 20];
         let mut manifest = self.manifest.clone();
         manifest.version = VERSION;
+        let members = manifest.ensemble.max(1);
         for (k, e) in manifest.nets.iter_mut().enumerate() {
+            let id = blob::BlobId::of(e.role, (k % members) as u8);
             let (a, b) = match &self.nets {
                 Nets::Thesis(n) => (
-                    blob::write_f32(&n.f32[k], &mut buf).map(|l| buf[..l].to_vec()),
-                    blob::write_q15(&n.q15[k], &mut buf).map(|l| buf[..l].to_vec()),
+                    blob::write_f32(&n.f32[k], id, &mut buf).map(|l| buf[..l].to_vec()),
+                    blob::write_q15(&n.q15[k], id, &mut buf).map(|l| buf[..l].to_vec()),
                 ),
                 Nets::Full(n) => (
-                    blob::write_f32(&n.f32[k], &mut buf).map(|l| buf[..l].to_vec()),
-                    blob::write_q15(&n.q15[k], &mut buf).map(|l| buf[..l].to_vec()),
+                    blob::write_f32(&n.f32[k], id, &mut buf).map(|l| buf[..l].to_vec()),
+                    blob::write_q15(&n.q15[k], id, &mut buf).map(|l| buf[..l].to_vec()),
                 ),
                 Nets::Camera(n) => (
-                    blob::write_f32(&n.f32[k], &mut buf).map(|l| buf[..l].to_vec()),
-                    blob::write_q15(&n.q15[k], &mut buf).map(|l| buf[..l].to_vec()),
+                    blob::write_f32(&n.f32[k], id, &mut buf).map(|l| buf[..l].to_vec()),
+                    blob::write_q15(&n.q15[k], id, &mut buf).map(|l| buf[..l].to_vec()),
                 ),
             };
             let mut crcs = [0u32; 2];
@@ -483,15 +485,30 @@ impl Model {
                 }
                 Ok(bytes)
             };
-            for e in &m.nets {
+            // A blob that records its role (GCNN version 2) must hold the network the
+            // manifest puts there.
+            let role_checked = |p: &Path, bytes: &[u8], want: blob::BlobId| -> Result<()> {
+                let id = blob::identity(bytes).map_err(|err| anyhow!("{}: {err}", p.display()))?;
+                if id != blob::BlobId::UNSPECIFIED && id != want {
+                    bail!(
+                        "{}: holds the network of {id}, model.json puts {want} there",
+                        p.display()
+                    );
+                }
+                Ok(())
+            };
+            for (k, e) in m.nets.iter().enumerate() {
+                let want = blob::BlobId::of(e.role, (k % m.ensemble.max(1)) as u8);
                 let pf = dir.join(&e.f32_file);
                 let bytes = checked(&pf, e.f32_crc32)?;
+                role_checked(&pf, &bytes, want)?;
                 let mut net = Mlp::<I, H1, H2>::ZERO;
                 blob::load_f32(&bytes, &mut net)
                     .map_err(|err| anyhow!("{}: {err}", pf.display()))?;
                 set.f32.push(net);
                 let pq = dir.join(&e.q15_file);
                 let bytes = checked(&pq, e.q15_crc32)?;
+                role_checked(&pq, &bytes, want)?;
                 let mut q = MlpQ15::<I, H1, H2>::ZERO;
                 blob::load_q15(&bytes, &mut q).map_err(|err| anyhow!("{}: {err}", pq.display()))?;
                 set.q15.push(q);

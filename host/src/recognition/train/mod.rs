@@ -356,7 +356,12 @@ mod tests {
         let mut m = Box::new(Mlp::<I_THESIS, H1, H2>::ZERO);
         net.to_core(&mut m).unwrap();
         let mut buf = vec![0u8; 1 << 16];
-        let n = gesticam_core::mlp::blob::write_f32(&m, &mut buf).unwrap();
+        let n = gesticam_core::mlp::blob::write_f32(
+            &m,
+            gesticam_core::mlp::blob::BlobId::UNSPECIFIED,
+            &mut buf,
+        )
+        .unwrap();
         let mut back = Box::new(Mlp::<I_THESIS, H1, H2>::ZERO);
         gesticam_core::mlp::blob::load_f32(&buf[..n], &mut back).unwrap();
         assert_eq!(back, m);
