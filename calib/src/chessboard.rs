@@ -1184,9 +1184,7 @@ fn detect_unrefined(
 
 /// Reads an image file as grey levels; the error names the file and the cause.
 pub fn load_gray(path: &std::path::Path) -> Result<Gray, String> {
-    let img = image::open(path)
-        .map_err(|e| format!("{}: cannot read image: {e}", path.display()))?
-        .to_luma8();
+    let img = crate::image_file::open(path)?.to_luma8();
     Gray::from_u8(img.width() as usize, img.height() as usize, img.as_raw())
         .ok_or_else(|| format!("{}: image buffer has the wrong size", path.display()))
 }

@@ -49,9 +49,7 @@ pub fn draw_view(
     cols: usize,
     out: &Path,
 ) -> Result<(), String> {
-    let mut img = image::open(image_path)
-        .map_err(|e| format!("{}: cannot read image: {e}", image_path.display()))?
-        .to_rgb8();
+    let mut img = crate::image_file::open(image_path)?.to_rgb8();
     let (green, red, yellow) = (Rgb([0, 220, 0]), Rgb([255, 40, 40]), Rgb([255, 220, 0]));
     for w in detected
         .iter()

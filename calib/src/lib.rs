@@ -29,6 +29,7 @@
 pub mod camera_file;
 pub mod chessboard;
 pub mod draw;
+pub mod image_file;
 pub mod lm;
 pub mod model;
 pub mod mono;

@@ -1237,42 +1237,17 @@ mod tests {
     #[test]
     fn validation_names_the_field_out_of_range() {
         assert_eq!(LocateParams::default().validate(), Ok(()));
+        let with = |f: fn(&mut LocateParams)| {
+            let mut p = LocateParams::default();
+            f(&mut p);
+            p
+        };
         for (p, name) in [
-            (
-                LocateParams {
-                    max_ray_gap_mm: f32::NAN,
-                    ..LocateParams::default()
-                },
-                "max_ray_gap_mm",
-            ),
-            (
-                LocateParams {
-                    refine_px: 17,
-                    ..LocateParams::default()
-                },
-                "refine_px",
-            ),
-            (
-                LocateParams {
-                    depth_smoothing: 1.0,
-                    ..LocateParams::default()
-                },
-                "depth_smoothing",
-            ),
-            (
-                LocateParams {
-                    hand_extremity: -0.5,
-                    ..LocateParams::default()
-                },
-                "hand_extremity",
-            ),
-            (
-                LocateParams {
-                    max_depth_mm: 500.0,
-                    ..LocateParams::default()
-                },
-                "max_depth_mm",
-            ),
+            (with(|p| p.max_ray_gap_mm = f32::NAN), "max_ray_gap_mm"),
+            (with(|p| p.refine_px = 17), "refine_px"),
+            (with(|p| p.depth_smoothing = 1.0), "depth_smoothing"),
+            (with(|p| p.hand_extremity = -0.5), "hand_extremity"),
+            (with(|p| p.max_depth_mm = 500.0), "max_depth_mm"),
         ] {
             let e = p.validate().unwrap_err();
             assert_eq!(e.name, name);

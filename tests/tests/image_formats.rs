@@ -69,13 +69,18 @@ fn err_of(p: &Path) -> String {
 fn broken_images_name_the_file() {
     let t = Tmp::new("fmt-broken");
     let rgb = colour();
-    for ext in ["bmp", "tif", "png"] {
+    for ext in ["bmp", "tif", "png", "jpg"] {
         let whole = t.0.join(format!("whole.{ext}"));
         rgb.save(&whole).unwrap();
         let bytes = std::fs::read(&whole).unwrap();
         let cut = t.0.join(format!("cut.{ext}"));
         std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
-        err_of(&cut);
+        let e = err_of(&cut);
+        if ext == "jpg" {
+            // the decoder itself reads it without an error
+            assert!(e.contains("no end-of-image marker"), "{e}");
+            load_image_rgb(&whole).unwrap();
+        }
     }
     // A BMP whose header says 0 x 0 pixels.
     let mut bmp = Vec::new();

@@ -291,9 +291,7 @@ pub fn eval(
             continue;
         }
         let gt_path: &PathBuf = &gts[i];
-        let gt = image::open(gt_path)
-            .with_context(|| format!("{}: cannot decode ground truth", gt_path.display()))?
-            .to_luma8();
+        let gt = crate::frontend::frames::load_image_luma(gt_path).context("ground truth")?;
         if gt.dimensions() != (w as u32, h as u32) {
             bail!(
                 "{}: ground truth is {:?}, frames are {w}x{h}",

@@ -73,9 +73,7 @@ pub fn background(
     let mut yuyv = Vec::new();
     let (mut w, mut h) = (0u32, 0u32);
     for p in &files[..frames] {
-        let img = image::open(p)
-            .with_context(|| format!("{}: cannot decode", p.display()))?
-            .to_rgb8();
+        let img = crate::frontend::frames::load_image_rgb(p)?;
         (w, h) = img.dimensions();
         let mut data = Vec::new();
         rgb_to_yuyv(img.as_raw(), w as usize, h as usize, &mut data);
@@ -103,8 +101,9 @@ pub fn background(
                 r.update(f, &mut mask, None)?;
                 t += t0.elapsed();
                 if n + 1 >= range.0 && n < range.1 {
-                    let gt =
-                        image::open(groundtruth.join(format!("gt{:06}.png", n + 1)))?.to_luma8();
+                    let gt = crate::frontend::frames::load_image_luma(
+                        &groundtruth.join(format!("gt{:06}.png", n + 1)),
+                    )?;
                     for (&g, &m) in gt.as_raw().iter().zip(&mask) {
                         match (g, m == 255) {
                             (255, true) => tp += 1,
@@ -176,9 +175,7 @@ pub fn blobs(
     let mut masks = Vec::new();
     let (mut w, mut h) = (0u32, 0u32);
     for p in files {
-        let m = image::open(p)
-            .with_context(|| format!("{}: cannot decode", p.display()))?
-            .to_luma8();
+        let m = crate::frontend::frames::load_image_luma(p)?;
         (w, h) = m.dimensions();
         masks.extend(m.as_raw().iter().map(|&v| if v == 255 { 255u8 } else { 0 }));
     }

@@ -31,17 +31,17 @@ pub const IMAGE_EXTENSIONS: [&str; 10] = [
 /// [`IMAGE_EXTENSIONS`] formats are converted (16-bit channels keep their top 8 bits). An image
 /// that does not decode whole — truncated, or not an image — is an error naming the file.
 pub fn load_image_rgb(path: &Path) -> Result<image::RgbImage> {
-    let img = image::ImageReader::open(path)
-        .with_context(|| format!("cannot open {}", path.display()))?
-        .with_guessed_format()
-        .with_context(|| format!("cannot read {}", path.display()))?
-        .decode()
-        .with_context(|| format!("{}: cannot decode image", path.display()))?;
-    let (w, h) = (img.width(), img.height());
-    if w == 0 || h == 0 {
-        bail!("{}: the image is empty ({w}x{h})", path.display());
-    }
-    Ok(img.to_rgb8())
+    Ok(open_image(path)?.to_rgb8())
+}
+
+/// Decodes an image file to 8-bit grey levels (see [`load_image_rgb`]).
+pub fn load_image_luma(path: &Path) -> Result<image::GrayImage> {
+    Ok(open_image(path)?.to_luma8())
+}
+
+/// [`gesticam_calib::image_file::open`], the one image reader.
+fn open_image(path: &Path) -> Result<image::DynamicImage> {
+    gesticam_calib::image_file::open(path).map_err(|e| anyhow::anyhow!(e))
 }
 
 /// The image files of a folder, sorted by name. Other files (not of the

@@ -102,18 +102,9 @@ pub fn load_marked(images: &Path, masks: &Path) -> Result<Vec<Sample>> {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
         let mask_path = masks.join(format!("{stem}.png"));
-        let img = image::open(&img_path)
-            .with_context(|| format!("{}: cannot decode", img_path.display()))?
-            .to_rgb8();
-        let mask = image::open(&mask_path)
-            .with_context(|| {
-                format!(
-                    "{}: cannot read the mask of {}",
-                    mask_path.display(),
-                    img_path.display()
-                )
-            })?
-            .to_luma8();
+        let img = crate::frontend::frames::load_image_rgb(&img_path)?;
+        let mask = crate::frontend::frames::load_image_luma(&mask_path)
+            .with_context(|| format!("the mask of {}", img_path.display()))?;
         if img.dimensions() != mask.dimensions() {
             bail!(
                 "{}: mask is {:?}, image is {:?}",
