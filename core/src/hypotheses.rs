@@ -118,7 +118,14 @@ impl fmt::Display for TrackError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             TrackError::UnknownLabel(l) => write!(f, "label {l} has no blob"),
-            TrackError::BadParameter(p) => write!(f, "tracker parameter {p} is out of range"),
+            TrackError::BadParameter(p) => {
+                let range = match p {
+                    "ellipse_scale" => "finite and above 0",
+                    "min_support_px" => "in [0, 100] px",
+                    _ => "in its range",
+                };
+                write!(f, "tracker parameter {p} must be {range}")
+            }
         }
     }
 }

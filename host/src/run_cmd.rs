@@ -99,10 +99,10 @@ pub fn handle(a: &Args) -> Result<()> {
         inputs.push(("--truth", t));
     }
     crate::output::refuse_clashes(&outputs, &inputs)?;
+    let params = load_tracker_params(a.tracker_config.as_deref())?;
     let model = camera_model(&a.model)?;
     let rig = crate::synth::load_rig(&a.rig)?;
     let (mut l, mut r) = open_pair(&a.left, &a.right, &rig)?;
-    let params = load_tracker_params(a.tracker_config.as_deref())?;
     let sm = skin_model(&a.skin)?;
     // Events stream into `<events>.partial` and replace `--events` only when the run ends well:
     // a failed run leaves an existing file as it was (and its events so far in the partial).

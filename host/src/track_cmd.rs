@@ -4,7 +4,7 @@ use crate::frontend::background::ModelKind;
 use crate::frontend::skin;
 use crate::tracker::frontend_eval;
 use crate::tracker::scenes::Scene;
-use anyhow::Result;
+use anyhow::{Result, bail};
 use clap::Subcommand;
 use gesticam_core::pipeline::frontend::FrontEndParams;
 use gesticam_core::pipeline::tracker::TrackerParams;
@@ -130,9 +130,31 @@ fn read_params<T: serde::de::DeserializeOwned + Default>(
     toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))
 }
 
-/// Reads front-end parameters (any subset; the rest default).
+/// Reads front-end parameters (any subset; the rest default); the hypothesis tracker's and the
+/// blob thresholds' ranges are checked here, naming the file and the section.
 pub fn load_frontend_params(path: Option<&std::path::Path>) -> Result<FrontEndParams> {
-    read_params(path)
+    let f: FrontEndParams = read_params(path)?;
+    if let Some(p) = path {
+        check_frontend(&f, p, "")?;
+    }
+    Ok(f)
+}
+
+/// The checks of [`load_frontend_params`], sections prefixed by `prefix` (`frontend.` inside
+/// a tracker configuration).
+fn check_frontend(f: &FrontEndParams, p: &std::path::Path, prefix: &str) -> Result<()> {
+    gesticam_core::hypotheses::Tracker::<1>::new(f.track)
+        .map_err(|e| anyhow::anyhow!("{}: [{prefix}track]: {e}", p.display()))?;
+    let b = f.blobs;
+    if b.t_low == 0 || b.t_low > b.t_high {
+        bail!(
+            "{}: [{prefix}blobs]: t_low must be 1..=t_high (t_low {}, t_high {})",
+            p.display(),
+            b.t_low,
+            b.t_high
+        );
+    }
+    Ok(())
 }
 
 /// Reads tracker parameters (any subset; the rest default).
@@ -145,6 +167,7 @@ pub fn load_tracker_params(path: Option<&std::path::Path>) -> Result<TrackerPara
         t.locate
             .validate()
             .map_err(|e| anyhow::anyhow!("{}: [locate]: {e}", p.display()))?;
+        check_frontend(&t.frontend, p, "frontend.")?;
     }
     Ok(t)
 }
@@ -207,9 +230,9 @@ pub fn handle(a: &Args) -> Result<()> {
                 inputs.push(("--config", c));
             }
             crate::output::refuse_clashes(&outputs, &inputs)?;
+            let params = load_tracker_params(config.as_deref())?;
             let rig = crate::synth::load_rig(rig)?;
             let (mut l, mut r) = crate::tracker::scenes::open_pair(left, right, &rig)?;
-            let params = load_tracker_params(config.as_deref())?;
             let sm = skin_model(skin)?;
             crate::tracker::eval::run_to_files(
                 &rig,
@@ -388,5 +411,62 @@ pub fn handle(a: &Args) -> Result<()> {
             }
             Ok(())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A TOML file of `text` in a fresh temporary folder.
+    fn toml_file(name: &str, text: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("gesticam-track-cfg-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn tracker_settings_out_of_range_name_the_file_section_and_range() {
+        for (name, text, want) in [
+            (
+                "a.toml",
+                "[frontend.track]\nmin_support_px = nan\n",
+                "[frontend.track]: tracker parameter min_support_px must be in [0, 100] px",
+            ),
+            (
+                "b.toml",
+                "[frontend.blobs]\nt_low = 0\n",
+                "[frontend.blobs]: t_low must be 1..=t_high",
+            ),
+            (
+                "c.toml",
+                "[locate]\nrefine_px = 40\n",
+                "[locate]: locate parameter refine_px must be 0..=16",
+            ),
+        ] {
+            let p = toml_file(name, text);
+            let e = format!("{:#}", load_tracker_params(Some(&p)).unwrap_err());
+            assert!(
+                e.contains(&p.display().to_string()) && e.contains(want),
+                "{e}"
+            );
+        }
+        let p = toml_file("d.toml", "[track]\nellipse_scale = -1\n");
+        let e = format!("{:#}", load_frontend_params(Some(&p)).unwrap_err());
+        assert!(
+            e.contains("[track]: tracker parameter ellipse_scale must be finite and above 0"),
+            "{e}"
+        );
+        let p = toml_file("e.toml", "[frontend.track]\nmin_support_px = 6\n");
+        assert_eq!(
+            load_tracker_params(Some(&p))
+                .unwrap()
+                .frontend
+                .track
+                .min_support_px,
+            6.0
+        );
     }
 }
