@@ -204,9 +204,9 @@ impl<const H: usize> Tracker<H> {
             let r = self.params.min_support_px / self.params.ellipse_scale;
             COV_FLOOR.max(r * r)
         };
-        let mut sup = [(0.0f32, 0.0f32, 0.0f32); H];
-        for (f, h) in sup.iter_mut().zip(self.hyps.iter()) {
-            *f = inverse_form_floored(&h.ellipse, self.params.ellipse_scale, floor);
+        let mut support_pred = pred;
+        for (s, h) in support_pred.iter_mut().zip(self.hyps.iter()) {
+            s.2 = inverse_form_floored(&h.ellipse, self.params.ellipse_scale, floor);
         }
         let form = |p: &(f32, f32, (f32, f32, f32)), cx: f32, cy: f32, x: f32, y: f32| {
             let (dx, dy) = (x - cx, y - cy);
@@ -238,9 +238,8 @@ impl<const H: usize> Tracker<H> {
                     return Err(TrackError::UnknownLabel(l));
                 }
                 let (xf, yf) = (x as f32, y as f32);
-                for (hi, p) in pred.iter().enumerate().take(n_old) {
-                    let ps = (p.0, p.1, sup[hi]);
-                    if d2h(hi, &ps, xf, yf) <= 1.0 {
+                for (hi, p) in support_pred.iter().enumerate().take(n_old) {
+                    if d2h(hi, p, xf, yf) <= 1.0 {
                         if let Some(s) = support.get_mut(b).and_then(|r| r.get_mut(hi)) {
                             *s += 1;
                         }

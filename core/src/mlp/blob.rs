@@ -314,7 +314,7 @@ fn check<const I: usize, const H1: usize, const H2: usize>(
         });
     }
     if h.version >= 2 {
-        let crc = crc32_update(0, data);
+        let crc = crate::crc::crc32(data);
         if crc != h.data_crc32 {
             return Err(BlobError::Checksum {
                 expected: h.data_crc32,

@@ -327,8 +327,13 @@ pub struct Listing {
     pub notes: Vec<String>,
     /// Sequences listed, and files left out by reason.
     pub tally: crate::notes::Tally,
+}
+
+impl Listing {
     /// Sequences listed without a tagstream (read with no tags).
-    pub without_tags: usize,
+    pub fn without_tags(&self) -> usize {
+        self.sequences.iter().filter(|(_, t)| t.is_none()).count()
+    }
 }
 
 /// The sequences of an MSRC-12 folder, `(csv, tagstream)` in name order, and a note on each file
@@ -374,7 +379,6 @@ pub fn list_sequences_noting(dir: &Path) -> Result<Listing, LoadError> {
                 "{}: no {stem}.tagstream beside it; read with no tags",
                 csv.display()
             ));
-            l.without_tags += 1;
         }
         l.sequences.push((csv, tags.exists().then_some(tags)));
     }
@@ -463,7 +467,7 @@ mod tests {
         }
         std::fs::write(dir.join("C_p01.tagstream"), b"").unwrap();
         let l = list_sequences_noting(&dir).unwrap();
-        let (list, notes) = (l.sequences, l.notes);
+        let (list, notes) = (l.sequences.clone(), l.notes.clone());
         assert_eq!(list.len(), 2, "{list:?}");
         assert!(list[0].0.ends_with("A_p01.csv.gz") && list[0].1.is_some());
         assert!(list[1].0.ends_with("B_p01.csv") && list[1].1.is_none());
@@ -471,7 +475,7 @@ mod tests {
         assert!(notes[0].contains("A_p01.csv:") && notes[0].contains("same sequence"));
         assert!(notes[1].contains("B_p01.csv") && notes[1].contains("no B_p01.tagstream"));
         assert!(notes[2].contains("C_p01.tagstream") && notes[2].contains("left out"));
-        assert_eq!(l.without_tags, 1);
+        assert_eq!(l.without_tags(), 1);
         assert_eq!(
             l.tally.summary("sequences"),
             "read 2 sequences; skipped 2 (1 duplicate, 1 tagstream without its sequence)"

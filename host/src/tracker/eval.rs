@@ -34,19 +34,19 @@ pub const REACQUIRED_MM: f32 = 100.0;
 pub const TOGETHER_MM: f32 = 200.0;
 
 /// What the truth shows of one hand in one scored frame; a hand is scored under the first of
-/// these that holds.
+/// these that holds (the discriminant is its index in [`Condition::ALL`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Condition {
     /// No skin pixel of the hand shows in at least one camera (behind the body, the other arm
     /// or out of view).
-    Hidden,
+    Hidden = 0,
     /// The hands are crossed: their order along the shoulder line is the reverse of the
     /// shoulders'.
-    Crossed,
+    Crossed = 1,
     /// The hands are within [`TOGETHER_MM`] of each other (not crossed).
-    Together,
+    Together = 2,
     /// None of these.
-    Clear,
+    Clear = 3,
 }
 
 impl Condition {
@@ -219,8 +219,8 @@ struct Errors {
     hand_depth: Vec<f64>,
     hand_across: Vec<f64>,
     hand_bias: Vec<f64>,
-    hands_found: usize,
-    /// Per [`Condition`] (in [`Condition::ALL`] order): wrist errors and hands found.
+    /// Per [`Condition`] (indexed by it, [`Condition::ALL`] order): wrist errors and hands
+    /// found.
     by_condition: [(Vec<f64>, usize); 4],
     converge: Vec<f64>,
     reacquire: Vec<f64>,
@@ -401,18 +401,9 @@ fn score_sequence<const K: usize, const C: usize, const L: usize>(
             .into_iter()
             .enumerate()
             {
-                let c = Condition::of(tr, side);
-                let slot =
-                    &mut e.by_condition[Condition::ALL.iter().position(|k| *k == c).unwrap_or(3)];
+                let slot = &mut e.by_condition[Condition::of(tr, side) as usize];
                 slot.0.push(we[side]);
                 let truth = Vec3::from_array(j[name]);
-                if out
-                    .located
-                    .position(t)
-                    .is_some_and(|x| x.sub(truth).norm() <= FOUND_MM)
-                {
-                    slot.1 += 1;
-                }
                 if let Some(x) = out.located.position(t) {
                     let d = x.sub(truth);
                     let ray = truth
@@ -422,7 +413,7 @@ fn score_sequence<const K: usize, const C: usize, const L: usize>(
                     let along = d.dot(ray);
                     e.hand.push(f64::from(d.norm()));
                     if d.norm() <= FOUND_MM {
-                        e.hands_found += 1;
+                        slot.1 += 1;
                     }
                     e.hand_depth.push(f64::from(along.abs()));
                     e.hand_bias.push(f64::from(along));
@@ -487,7 +478,8 @@ pub fn eval(
         hand_depth_median_mm: median(&mut e.hand_depth),
         hand_across_median_mm: median(&mut e.hand_across),
         hand_depth_bias_mm: median(&mut e.hand_bias),
-        hands_found: e.hands_found as f64 / (2 * e.head.len()).max(1) as f64,
+        hands_found: e.by_condition.iter().map(|c| c.1).sum::<usize>() as f64
+            / (2 * e.head.len()).max(1) as f64,
         conditions: Condition::ALL
             .iter()
             .zip(e.by_condition.iter_mut())
