@@ -56,6 +56,14 @@ pub struct TrackParams {
     /// frame while the old one coasts unsupported; pixels are still assigned by the
     /// hypotheses' own ellipses.
     pub min_support_px: f32,
+    /// Recapture (default 0: off, the thesis): a blob that no ellipse covers is first given to
+    /// the nearest hypothesis left without support this frame whose predicted centre lies
+    /// within `recapture · (s·σ_major + |velocity|)` pixels of the blob's centroid, one blob per
+    /// hypothesis; only blobs left over start new hypotheses. A fast hand whose ellipse misses
+    /// its next blob then keeps its hypothesis, and its age, instead of being taken over by a
+    /// new one; unlike [`TrackParams::min_support_px`] no ellipse grows, so nothing else is
+    /// supported more widely.
+    pub recapture: f32,
 }
 
 impl Default for TrackParams {
@@ -66,6 +74,7 @@ impl Default for TrackParams {
             support_at_rest: true,
             merge_after_frames: 10,
             min_support_px: 0.0,
+            recapture: 0.0,
         }
     }
 }
@@ -122,6 +131,7 @@ impl fmt::Display for TrackError {
                 let range = match p {
                     "ellipse_scale" => "finite and above 0",
                     "min_support_px" => "in [0, 100] px",
+                    "recapture" => "in [0, 10]",
                     _ => "in its range",
                 };
                 write!(f, "tracker parameter {p} must be {range}")
@@ -161,6 +171,9 @@ impl<const H: usize> Tracker<H> {
         }
         if !(params.min_support_px.is_finite() && (0.0..=100.0).contains(&params.min_support_px)) {
             return Err(TrackError::BadParameter("min_support_px"));
+        }
+        if !(params.recapture.is_finite() && (0.0..=10.0).contains(&params.recapture)) {
+            return Err(TrackError::BadParameter("recapture"));
         }
         Ok(Tracker {
             hyps: heapless::Vec::new(),
@@ -279,10 +292,49 @@ impl<const H: usize> Tracker<H> {
                 best.1
             };
         }
-        // 3. creation from uncovered blobs
+        // 3a. recapture: uncovered blobs to unsupported hypotheses near them, nearest first
+        let mut recaptured = [false; N];
+        if self.params.recapture > 0.0 {
+            let scale = self.params.ellipse_scale;
+            loop {
+                let mut best = (f32::INFINITY, usize::MAX, usize::MAX);
+                for (b, blob) in blobs.list.iter().enumerate() {
+                    if any_inside.get(b).copied().unwrap_or(true)
+                        || recaptured.get(b).copied().unwrap_or(true)
+                    {
+                        continue;
+                    }
+                    for (hi, h) in self.hyps.iter().enumerate().take(n_old) {
+                        if chosen.get(hi).copied() != Some(0) {
+                            continue;
+                        }
+                        let (dx, dy) = (blob.ellipse.cx - pred[hi].0, blob.ellipse.cy - pred[hi].1);
+                        let d = libm::sqrtf(dx * dx + dy * dy);
+                        let speed = libm::sqrtf(
+                            h.velocity[0] * h.velocity[0] + h.velocity[1] * h.velocity[1],
+                        );
+                        let gate = self.params.recapture * (scale * h.ellipse.axes().0 + speed);
+                        if d <= gate && d < best.0 {
+                            best = (d, b, hi);
+                        }
+                    }
+                }
+                let (_, b, hi) = best;
+                let (Some(blob), Some(c), Some(r)) =
+                    (blobs.list.get(b), chosen.get_mut(hi), recaptured.get_mut(b))
+                else {
+                    break;
+                };
+                *c = blob.label;
+                *r = true;
+            }
+        }
+        // 3. creation from blobs neither covered nor recaptured
         let mut n_all = n_old;
         for (b, blob) in blobs.list.iter().enumerate() {
-            if any_inside.get(b).copied().unwrap_or(true) {
+            if any_inside.get(b).copied().unwrap_or(true)
+                || recaptured.get(b).copied().unwrap_or(true)
+            {
                 continue;
             }
             let h = Hypothesis {
@@ -627,5 +679,55 @@ mod tests {
             .unwrap_err(),
             TrackError::BadParameter("min_support_px")
         );
+    }
+
+    #[test]
+    fn recapture_gives_an_uncovered_blob_to_the_hypothesis_it_escaped() {
+        let run = |recapture: f32, far: f32| {
+            let p = TrackParams {
+                recapture,
+                ..Default::default()
+            };
+            let mut tr = Tracker::<8>::new(p).unwrap();
+            // a 2-px hand moving 3 px per frame, then a jump of 9 px (prediction 3 px on):
+            // 6 px from the prediction, beyond its 2-σ ellipse (about 2.4 px)
+            for x in [10.0, 13.0, 16.0] {
+                step(&mut tr, &[(x, 20.0, 2.0)]);
+            }
+            let s = step(&mut tr, &[(16.0 + far, 20.0, 2.0)]);
+            (s.created, ids(&tr))
+        };
+        // off (the thesis): a new hypothesis takes the hand over, the old one coasts
+        let (created, off) = run(0.0, 9.0);
+        assert_eq!(created, 1, "{off:?}");
+        assert!(off.contains(&(2, 25)) && off.contains(&(1, 19)), "{off:?}");
+        // on: the gate 1.5 · (2σ + |v|), about 8 px, holds the 6 px; the hand keeps id 1
+        let (created, on) = run(1.5, 9.0);
+        assert_eq!((created, on), (0, std::vec![(1, 25)]));
+        // a blob beyond the gate is a new object even with recapture on
+        let (created, far) = run(1.5, 20.0);
+        assert_eq!(created, 1, "{far:?}");
+        assert!(far.contains(&(2, 36)), "{far:?}");
+        // a covered blob is not recaptured by another, unsupported hypothesis: two objects
+        // apart keep their own ids
+        let mut tr = Tracker::<8>::new(TrackParams {
+            recapture: 1.5,
+            ..Default::default()
+        })
+        .unwrap();
+        for _ in 0..3 {
+            step(&mut tr, &[(20.0, 20.0, 3.0), (60.0, 20.0, 3.0)]);
+        }
+        assert_eq!(ids(&tr), [(1, 20), (2, 60)]);
+        for bad in [f32::NAN, -1.0, 11.0] {
+            assert_eq!(
+                Tracker::<8>::new(TrackParams {
+                    recapture: bad,
+                    ..Default::default()
+                })
+                .unwrap_err(),
+                TrackError::BadParameter("recapture")
+            );
+        }
     }
 }

@@ -118,6 +118,36 @@ pub struct LocateParams {
     /// How elongated (σ_major / σ_minor) a hand's object must be for
     /// [`LocateParams::hand_extremity`] (2.5): a hand alone is about 2:1.
     pub hand_extremity_min_ratio: f32,
+    /// Hands together ([`Method::Stereo`]): a hand located last frame that finds no object of
+    /// its own takes the other hand's object when that lies within this distance of where it
+    /// was, mm (250; 0 = off, the thesis, which gives the object to one hand only). Two hands
+    /// held together, clapped or crossing are one skin object in both cameras.
+    pub share_hands_mm: f32,
+    /// Most frames in a row a hand shares the other's object ([`LocateParams::share_hands_mm`])
+    /// before it counts as lost (30): a hand that went behind the body beside the other must
+    /// not follow it for ever.
+    pub share_max_frames: u32,
+    /// Depth gate of the stereo pairing ([`Method::Stereo`]): once the head is located, a left
+    /// and a right hypothesis are paired only when their point lies within this distance of the
+    /// head's depth (along the left camera's axis), mm (900, beyond an arm's reach; 0 = off,
+    /// the thesis: the room volume alone). On a
+    /// nearly rectified rig every pair of objects on one image row meets within the ray gap, so
+    /// two skin objects side by side (a hand beside a skin-coloured sleeve or trouser leg) can
+    /// be crossed into a point a metre before or behind the person.
+    pub max_depth_from_head_mm: f32,
+    /// Frames in a row the head must have been located before the depth gate
+    /// ([`LocateParams::max_depth_from_head_mm`]) applies (10): a head just found has an
+    /// unsettled depth, and gating the hands around it slowed the first convergence.
+    pub depth_gate_after_frames: u32,
+    /// Size gate of the stereo pairing ([`Method::Stereo`]): a left and a right hypothesis are
+    /// paired only when their ellipses' areas differ by at most this factor (0 = off). The two
+    /// cameras see one object at nearly the same size.
+    pub max_area_ratio: f32,
+    /// Farthest the head moves across the left camera's ray in one frame, mm (0 = off, the
+    /// thesis). A head object that moved farther is a hand taken for the head (a hand raised
+    /// above the head when the person entered is the highest skin object): the head is chosen
+    /// again among the other objects.
+    pub head_max_step_mm: f32,
 }
 
 /// A locator parameter outside its range.
@@ -142,7 +172,7 @@ impl LocateParams {
     /// Checks every field's range (NaN is never in range).
     pub fn validate(&self) -> Result<(), BadLocateParameter> {
         let fin = |v: f32, lo: f32, hi: f32| v.is_finite() && v >= lo && v <= hi;
-        let checks: [(bool, &'static str, &'static str); 20] = [
+        let checks: [(bool, &'static str, &'static str); 26] = [
             (self.min_age <= 1000, "min_age", "0..=1000"),
             (self.min_hypotheses <= 64, "min_hypotheses", "0..=64"),
             (
@@ -219,6 +249,36 @@ impl LocateParams {
                 "hand_extremity_min_ratio",
                 "in [1, 100]",
             ),
+            (
+                fin(self.share_hands_mm, 0.0, 1e4),
+                "share_hands_mm",
+                "in [0, 10000] mm",
+            ),
+            (
+                self.share_max_frames <= 100_000,
+                "share_max_frames",
+                "0..=100000",
+            ),
+            (
+                fin(self.max_depth_from_head_mm, 0.0, 1e5),
+                "max_depth_from_head_mm",
+                "in [0, 100000] mm",
+            ),
+            (
+                self.depth_gate_after_frames <= 100_000,
+                "depth_gate_after_frames",
+                "0..=100000",
+            ),
+            (
+                self.max_area_ratio == 0.0 || fin(self.max_area_ratio, 1.0, 1e4),
+                "max_area_ratio",
+                "0 (off) or in [1, 10000]",
+            ),
+            (
+                fin(self.head_max_step_mm, 0.0, 1e5),
+                "head_max_step_mm",
+                "in [0, 100000] mm",
+            ),
         ];
         match checks.iter().find(|c| !c.0) {
             Some(&(_, name, range)) => Err(BadLocateParameter { name, range }),
@@ -259,6 +319,12 @@ impl Default for LocateParams {
             refine_px: 4,
             hand_extremity: 0.0,
             hand_extremity_min_ratio: 2.5,
+            share_hands_mm: 250.0,
+            share_max_frames: 30,
+            max_depth_from_head_mm: 900.0,
+            depth_gate_after_frames: 10,
+            max_area_ratio: 0.0,
+            head_max_step_mm: 0.0,
         }
     }
 }
@@ -322,6 +388,10 @@ pub struct Locator {
     jumps: [u32; 3],
     /// Each target's last position, mm.
     last: [Option<Vec3>; 3],
+    /// Frames in a row each hand has shared the other hand's object.
+    shared: [u32; 3],
+    /// Frames in a row the head has been located.
+    head_frames: u32,
 }
 
 /// The hypotheses of one camera assigned to head, left hand, right hand (by id, or freshly).
@@ -391,6 +461,10 @@ fn assign(hyps: &[Hypothesis], prev: [u32; 3], p: &LocateParams) -> [Option<Hypo
     }
     out
 }
+
+/// Added to `σ1·σ2` before the size gate's ratio, px² (a one-pixel object is not infinitely
+/// smaller than a two-pixel one).
+const COV_AREA_FLOOR: f32 = 0.25;
 
 fn area(h: &Hypothesis) -> f32 {
     h.ellipse.cxx * h.ellipse.cyy - h.ellipse.cxy * h.ellipse.cxy
@@ -561,6 +635,8 @@ impl Locator {
             depth: [None; 3],
             jumps: [0; 3],
             last: [None; 3],
+            shared: [0; 3],
+            head_frames: 0,
         }
     }
 
@@ -573,6 +649,8 @@ impl Locator {
         self.converged = [false; 3];
         self.depth = [None; 3];
         self.last = [None; 3];
+        self.shared = [0; 3];
+        self.head_frames = 0;
     }
 
     /// The parameters.
@@ -618,12 +696,31 @@ impl Locator {
         let ripe = |h: &&Hypothesis| p.ripe(h);
         // candidate pairs, nearest rays first
         let mut pairs: heapless::Vec<(f32, usize, usize, Vec3), 64> = heapless::Vec::new();
+        let head_depth = self.last[0]
+            .filter(|_| {
+                p.max_depth_from_head_mm > 0.0 && self.head_frames >= p.depth_gate_after_frames
+            })
+            .map(|h| rig.left.to_camera(h).z);
+        let near_head = |x: Vec3| {
+            head_depth.is_none_or(|z| {
+                libm::fabsf(rig.left.to_camera(x).z - z) <= p.max_depth_from_head_mm
+            })
+        };
+        let alike = |a: &Hypothesis, b: &Hypothesis| {
+            let (sa, sb) = (
+                libm::sqrtf(area(a).max(0.0)) + COV_AREA_FLOOR,
+                libm::sqrtf(area(b).max(0.0)) + COV_AREA_FLOOR,
+            );
+            p.max_area_ratio == 0.0 || sa.max(sb) <= p.max_area_ratio * sa.min(sb)
+        };
         for (i, a) in left.iter().enumerate().filter(|(_, h)| ripe(h)) {
             for (j, b) in right.iter().enumerate().filter(|(_, h)| ripe(h)) {
                 if let Ok((x, gap)) =
                     rig.triangulate([a.ellipse.cx, a.ellipse.cy], [b.ellipse.cx, b.ellipse.cy])
                     && gap <= p.max_ray_gap_mm
                     && in_room(rig, &p, x)
+                    && near_head(x)
+                    && alike(a, b)
                 {
                     let _ = pairs.push((gap, i, j, x));
                 }
@@ -643,8 +740,9 @@ impl Locator {
         let mut chosen: [Option<usize>; 3] = [None; 3];
         // targets kept by their hypotheses, then by nearness to their last place
         let last: [Option<Vec3>; 3] = core::array::from_fn(|t| self.last[t]);
-        for (c, &[il, ir]) in chosen.iter_mut().zip(&self.ids) {
-            if il == 0 {
+        for ((c, &[il, ir]), &shared) in chosen.iter_mut().zip(&self.ids).zip(&self.shared) {
+            // a hand sharing the other's object does not claim it by its ids
+            if il == 0 || shared > 0 {
                 continue;
             }
             if let Some(k) = objects.iter().position(|o| {
@@ -668,6 +766,20 @@ impl Locator {
         {
             used[k] = true;
             chosen[0] = Some(k);
+        }
+        // a head does not fly: one that moved farther across the camera's ray than a head moves
+        // in a frame is a raised hand taken for the head; the head is chosen again among the
+        // other objects
+        let mut not_head = None;
+        if p.head_max_step_mm > 0.0
+            && let (Some(k), Some(prev)) = (chosen[0], last[0])
+            && objects
+                .get(k)
+                .is_some_and(|o| beside(rig, prev, o.2) > p.head_max_step_mm)
+        {
+            used[k] = false;
+            chosen[0] = None;
+            not_head = Some(k);
         }
         let head_now = chosen[0].and_then(|k| objects.get(k)).map(|o| o.2);
         // objects this near the head are more of the head (hair, an ear), not a hand
@@ -725,7 +837,7 @@ impl Locator {
             && let Some((k, _)) = objects
                 .iter()
                 .enumerate()
-                .filter(|(k, _)| !used[*k])
+                .filter(|(k, _)| !used[*k] && Some(*k) != not_head)
                 .min_by(|a, b| a.1.2.y.total_cmp(&b.1.2.y))
         {
             used[k] = true;
@@ -773,6 +885,30 @@ impl Locator {
                 }
             }
         }
+        // hands together: a hand without an object of its own shares the other's when that is
+        // where the hand was
+        let mut sharing = [false; 3];
+        if p.share_hands_mm > 0.0 {
+            for t in [1, 2] {
+                if chosen[t].is_none()
+                    && self.shared[t] < p.share_max_frames
+                    && let (Some(prev), Some(k)) = (last[t], chosen[3 - t])
+                    && !sharing[3 - t]
+                    && objects[k].2.sub(prev).norm() <= p.share_hands_mm
+                {
+                    chosen[t] = Some(k);
+                    sharing[t] = true;
+                }
+            }
+        }
+        for t in [1, 2] {
+            self.shared[t] = if sharing[t] { self.shared[t] + 1 } else { 0 };
+        }
+        self.head_frames = if chosen[0].is_some() {
+            self.head_frames.saturating_add(1)
+        } else {
+            0
+        };
         let mut out = Located::default();
         for t in 0..3 {
             let Some(k) = chosen[t] else {
@@ -1101,6 +1237,125 @@ mod tests {
                 "{t:?} matched the wrong blobs"
             );
         }
+    }
+
+    #[test]
+    fn the_depth_gate_refuses_a_pair_crossed_between_two_objects_on_one_row() {
+        let rig = rig();
+        let pts = person();
+        // a skin-coloured distractor 250 mm beside the left hand, at its height and depth
+        let d = pts[1].add(BodyFrame::new(0.0).left.scale(250.0));
+        let run = |max_depth_from_head_mm: f32| {
+            let p = LocateParams {
+                max_depth_from_head_mm,
+                depth_gate_after_frames: 1,
+                ..Default::default()
+            };
+            let mut loc = Locator::new(p);
+            let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+            let (l, r) = hyps(&rig, &pts, 0.0);
+            loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            // the next frame: the distractor appears; the hand's right-camera centroid and the
+            // distractor's left one lie 0.7 px low, so the two crossed pairs (the same row)
+            // meet better than the true ones
+            let (mut l, mut r) = (l.to_vec(), r.to_vec());
+            r[1].ellipse.cy += 0.7;
+            let (dl, dr) = (rig.left.project(d).unwrap(), rig.right.project(d).unwrap());
+            l.push(hyp(4, [dl[0], dl[1] + 0.7], 3.0));
+            r.push(hyp(14, dr, 3.0));
+            let out = loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            out.position(Target::LeftHand)
+                .map(|x| x.sub(expected(&rig, pts[1], p.hand_offset_mm)).norm())
+        };
+        // off: the crossed pair takes both hypotheses, at about 0.7 m from the cameras
+        assert!(run(0.0).is_none_or(|e| e > 300.0), "{:?}", run(0.0));
+        let e = run(900.0).expect("the left hand is located with the gate");
+        assert!(e < 20.0, "{e} mm off");
+    }
+
+    #[test]
+    fn a_hand_without_an_object_shares_the_other_hands_when_they_are_together() {
+        let rig = rig();
+        let head = Vec3::new(50.0, -600.0, 2500.0);
+        let left = BodyFrame::new(0.0).left;
+        // the two hands on different image rows (one row would let their pairs cross)
+        let below =
+            |side: f32, drop: f32| head.add(left.scale(side)).add(Vec3::new(0.0, drop, -150.0));
+        let run = |share_hands_mm: f32, frames: usize| {
+            let p = LocateParams {
+                share_hands_mm,
+                share_max_frames: 3,
+                ..Default::default()
+            };
+            let mut loc = Locator::new(p);
+            let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+            let (l, r) = hyps(
+                &rig,
+                &[head, below(100.0, 560.0), below(-100.0, 440.0)],
+                0.0,
+            );
+            loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            // the hands meet: one object between them, on the right hand's hypotheses
+            let (l2, r2) = hyps(&rig, &[head, below(0.0, 500.0), below(0.0, 500.0)], 0.0);
+            let (l, r) = ([l2[0], l2[2]], [r2[0], r2[2]]);
+            let mut out = Located::default();
+            for _ in 0..frames {
+                out = loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            }
+            (
+                out.position(Target::LeftHand),
+                out.position(Target::RightHand),
+            )
+        };
+        let (lh, rh) = run(250.0, 1);
+        let (lh, rh) = (
+            lh.expect("shared"),
+            rh.expect("the right hand keeps its own"),
+        );
+        // at the one object (each hand's depth smoothed on its own)
+        assert!(lh.sub(rh).norm() < 10.0, "{lh:?} {rh:?}");
+        // off (the thesis): the object is the right hand's only
+        assert_eq!(run(0.0, 1).0, None);
+        // shared for at most share_max_frames frames in a row
+        assert!(run(250.0, 3).0.is_some());
+        assert_eq!(run(250.0, 4).0, None);
+    }
+
+    #[test]
+    fn a_head_that_flies_is_chosen_again_among_the_other_objects() {
+        let rig = rig();
+        let pts = person();
+        // the head's object moves 300 mm sideways and 400 mm down in one frame (a raised hand
+        // that was taken for the head, coming down); a face appears where the head was
+        let moved = pts[0].add(Vec3::new(300.0, 400.0, 0.0));
+        let face = pts[0].add(Vec3::new(0.0, 30.0, 0.0));
+        let run = |head_max_step_mm: f32| {
+            let p = LocateParams {
+                head_max_step_mm,
+                ..Default::default()
+            };
+            let mut loc = Locator::new(p);
+            let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+            let (l, r) = hyps(&rig, &pts, 0.0);
+            loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            let (mut l, mut r) = (l.to_vec(), r.to_vec());
+            let (ml, mr) = (
+                rig.left.project(moved).unwrap(),
+                rig.right.project(moved).unwrap(),
+            );
+            (l[0].ellipse.cx, l[0].ellipse.cy) = (ml[0], ml[1]);
+            (r[0].ellipse.cx, r[0].ellipse.cy) = (mr[0], mr[1]);
+            let (fl, fr) = (
+                rig.left.project(face).unwrap(),
+                rig.right.project(face).unwrap(),
+            );
+            l.push(hyp(4, fl, 3.0));
+            r.push(hyp(14, fr, 3.0));
+            let out = loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            out.targets[Target::Head as usize].unwrap().ids
+        };
+        assert_eq!(run(0.0), [1, 11], "off: the head follows its hypotheses");
+        assert_eq!(run(100.0), [4, 14], "on: the face is the head");
     }
 
     /// Two skin-probability images with discs at the targets' true (sub-pixel) projections.

@@ -15,7 +15,7 @@
 //! - blobs: `t_low t_high` u8, `min_area` u32, `w h` u16, `n` u32, `n` probability images;
 //!   output per image `blobs dropped rejected` u32, each blob, `fnv(labels)`.
 //! - frontend: background params, skin model and params, blob params, `grace` u16, `scale` f32,
-//!   `support_at_rest` u8 (0 or 1), `merge_after_frames` u16, `min_support_px` f32, `w h` u16,
+//!   `support_at_rest` u8 (0 or 1), `merge_after_frames` u16, `min_support_px` f32, `recapture` f32, `w h` u16,
 //!   `n` u32, `n` YUYV frames;
 //!   output per frame the counts and hashes of every stage and every hypothesis.
 
@@ -394,6 +394,7 @@ pub fn encode_frontend(
     w.u8(u8::from(c.track.support_at_rest))?;
     w.u16(c.track.merge_after_frames)?;
     w.f32(c.track.min_support_px)?;
+    w.f32(c.track.recapture)?;
     encode_images(w, width, height, frames)
 }
 
@@ -411,6 +412,7 @@ pub(super) fn compute_frontend(
         support_at_rest: r.bool()?,
         merge_after_frames: r.u16()?,
         min_support_px: r.f32()?,
+        recapture: r.f32()?,
     };
     let (width, height, n) = read_size(r)?;
     let frames = r.u32()?;

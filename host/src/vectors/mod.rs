@@ -446,11 +446,18 @@ fn tracker_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::
     b.add(Group::Tracker, |wr| {
         tracker::encode_tracker(wr, &rig, &particles, &skin, w, h, &refs[..8])
     })?;
-    // the measured options that are not defaults: support ellipses of at least 6 px, and the
-    // hand's end of an elongated skin object
+    // the measured options that are not defaults: support ellipses of at least 6 px, the
+    // hand's end of an elongated skin object, recapture, pairs of like size, the head's step
+    // limit; and the thesis's
+    // pairing (no depth gate) and hands never shared
     let mut options = params;
     options.frontend.track.min_support_px = 6.0;
+    options.frontend.track.recapture = 1.5;
     options.locate.hand_extremity = 1.5;
+    options.locate.max_area_ratio = 2.0;
+    options.locate.head_max_step_mm = 100.0;
+    options.locate.max_depth_from_head_mm = 0.0;
+    options.locate.share_hands_mm = 0.0;
     b.add(Group::Tracker, |wr| {
         tracker::encode_tracker(wr, &rig, &options, &skin, w, h, &refs[..8])
     })?;
