@@ -1239,6 +1239,25 @@ mod tests {
         }
     }
 
+    /// A locator after one frame of the targets at `pts`, its generator, and that frame's
+    /// hypotheses to change for the next.
+    fn after_first_frame(
+        rig: &StereoRig,
+        pts: &[Vec3; 3],
+        p: LocateParams,
+    ) -> (
+        Locator,
+        rand_pcg::Pcg32,
+        std::vec::Vec<Hypothesis>,
+        std::vec::Vec<Hypothesis>,
+    ) {
+        let mut loc = Locator::new(p);
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+        let (l, r) = hyps(rig, pts, 0.0);
+        loc.update(rig, &l, &r, None, 0.0, &mut rng);
+        (loc, rng, l.to_vec(), r.to_vec())
+    }
+
     #[test]
     fn the_depth_gate_refuses_a_pair_crossed_between_two_objects_on_one_row() {
         let rig = rig();
@@ -1251,14 +1270,10 @@ mod tests {
                 depth_gate_after_frames: 1,
                 ..Default::default()
             };
-            let mut loc = Locator::new(p);
-            let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
-            let (l, r) = hyps(&rig, &pts, 0.0);
-            loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            let (mut loc, mut rng, mut l, mut r) = after_first_frame(&rig, &pts, p);
             // the next frame: the distractor appears; the hand's right-camera centroid and the
             // distractor's left one lie 0.7 px low, so the two crossed pairs (the same row)
             // meet better than the true ones
-            let (mut l, mut r) = (l.to_vec(), r.to_vec());
             r[1].ellipse.cy += 0.7;
             let (dl, dr) = (rig.left.project(d).unwrap(), rig.right.project(d).unwrap());
             l.push(hyp(4, [dl[0], dl[1] + 0.7], 3.0));
@@ -1334,11 +1349,7 @@ mod tests {
                 head_max_step_mm,
                 ..Default::default()
             };
-            let mut loc = Locator::new(p);
-            let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
-            let (l, r) = hyps(&rig, &pts, 0.0);
-            loc.update(&rig, &l, &r, None, 0.0, &mut rng);
-            let (mut l, mut r) = (l.to_vec(), r.to_vec());
+            let (mut loc, mut rng, mut l, mut r) = after_first_frame(&rig, &pts, p);
             let (ml, mr) = (
                 rig.left.project(moved).unwrap(),
                 rig.right.project(moved).unwrap(),
