@@ -295,7 +295,14 @@ impl<const H: usize> Tracker<H> {
         // 3a. recapture: uncovered blobs to unsupported hypotheses near them, nearest first
         let mut recaptured = [false; N];
         if self.params.recapture > 0.0 {
-            let scale = self.params.ellipse_scale;
+            // each hypothesis's gate, `recapture · (s·σ_major + |velocity|)`
+            let mut gate = [0.0f32; H];
+            for (g, h) in gate.iter_mut().zip(self.hyps.iter()) {
+                let speed =
+                    libm::sqrtf(h.velocity[0] * h.velocity[0] + h.velocity[1] * h.velocity[1]);
+                *g = self.params.recapture
+                    * (self.params.ellipse_scale * h.ellipse.axes().0 + speed);
+            }
             loop {
                 let mut best = (f32::INFINITY, usize::MAX, usize::MAX);
                 for (b, blob) in blobs.list.iter().enumerate() {
@@ -304,17 +311,13 @@ impl<const H: usize> Tracker<H> {
                     {
                         continue;
                     }
-                    for (hi, h) in self.hyps.iter().enumerate().take(n_old) {
+                    for (hi, (p, &g)) in pred.iter().zip(&gate).enumerate().take(n_old) {
                         if chosen.get(hi).copied() != Some(0) {
                             continue;
                         }
-                        let (dx, dy) = (blob.ellipse.cx - pred[hi].0, blob.ellipse.cy - pred[hi].1);
+                        let (dx, dy) = (blob.ellipse.cx - p.0, blob.ellipse.cy - p.1);
                         let d = libm::sqrtf(dx * dx + dy * dy);
-                        let speed = libm::sqrtf(
-                            h.velocity[0] * h.velocity[0] + h.velocity[1] * h.velocity[1],
-                        );
-                        let gate = self.params.recapture * (scale * h.ellipse.axes().0 + speed);
-                        if d <= gate && d < best.0 {
+                        if d <= g && d < best.0 {
                             best = (d, b, hi);
                         }
                     }

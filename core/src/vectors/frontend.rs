@@ -15,8 +15,8 @@
 //! - blobs: `t_low t_high` u8, `min_area` u32, `w h` u16, `n` u32, `n` probability images;
 //!   output per image `blobs dropped rejected` u32, each blob, `fnv(labels)`.
 //! - frontend: background params, skin model and params, blob params, `grace` u16, `scale` f32,
-//!   `support_at_rest` u8 (0 or 1), `merge_after_frames` u16, `min_support_px` f32, `recapture` f32, `w h` u16,
-//!   `n` u32, `n` YUYV frames;
+//!   `support_at_rest` u8 (0 or 1), `merge_after_frames` u16, `min_support_px` f32,
+//!   `recapture` f32, `w h` u16, `n` u32, `n` YUYV frames;
 //!   output per frame the counts and hashes of every stage and every hypothesis.
 
 use super::{Reader, VectorError, Work, Writer};

@@ -448,8 +448,7 @@ fn tracker_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::
     })?;
     // the measured options that are not defaults: support ellipses of at least 6 px, the
     // hand's end of an elongated skin object, recapture, pairs of like size, the head's step
-    // limit; and the thesis's
-    // pairing (no depth gate) and hands never shared
+    // limit; and the thesis's pairing (no depth gate) and hands never shared
     let mut options = params;
     options.frontend.track.min_support_px = 6.0;
     options.frontend.track.recapture = 1.5;
