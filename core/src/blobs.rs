@@ -17,7 +17,7 @@
 //! `w x h` image number at most `⌈w/2⌉·⌈h/2⌉`, checked at entry), sums are wide enough
 //! (`u64` second moments), and no division by zero (every kept blob has area ≥ 1).
 
-use crate::image::{ImageError, LabelMapMut, Mask};
+use crate::image::{ImageError, LabelMap, LabelMapMut, Mask, YuyvFrame};
 use core::fmt;
 use serde::{Deserialize, Serialize};
 
@@ -178,6 +178,9 @@ pub struct Blob {
     pub bbox: [u16; 4],
     /// Centroid and covariance.
     pub ellipse: Ellipse,
+    /// Mean chroma `[U, V]` of its pixels in the frame ([`measure_chroma`]; `[0, 0]` until
+    /// measured: labelling sees only the probability image).
+    pub chroma: [u8; 2],
 }
 
 /// The blobs of a frame.
@@ -384,8 +387,51 @@ pub fn label<const N: usize>(
             area: a.n,
             bbox: b,
             ellipse: a.ellipse(),
+            chroma: [0, 0],
         };
         let _ = out.list.push(blob);
+    }
+    Ok(())
+}
+
+/// Measures each blob's mean chroma ([`Blob::chroma`]) in `frame` over its pixels of `labels`
+/// (the map [`label`] wrote), within its bounding box. A person's hands have the colour of
+/// their face far more closely than skin-coloured clothes or furniture do, which the skin model
+/// (trained on every skin) cannot tell apart.
+pub fn measure_chroma<const N: usize>(
+    frame: &YuyvFrame<'_>,
+    labels: &LabelMap<'_>,
+    blobs: &mut Blobs<N>,
+) -> Result<(), ImageError> {
+    let (w, h) = (labels.width(), labels.height());
+    if (frame.width(), frame.height()) != (w, h) {
+        return Err(ImageError::SizeMismatch {
+            expected: (w, h),
+            found: (frame.width(), frame.height()),
+        });
+    }
+    for b in blobs.list.iter_mut() {
+        let [x0, y0, x1, y1] = b.bbox;
+        let (mut su, mut sv, mut n) = (0u64, 0u64, 0u64);
+        for y in y0..=y1.min(h.saturating_sub(1)) {
+            let (Some(lr), Some(fr)) = (labels.row(y), frame.row(y)) else {
+                break;
+            };
+            for x in x0 as usize..=(x1 as usize).min(w as usize - 1) {
+                if lr.get(x).copied() != Some(b.label) {
+                    continue;
+                }
+                let pair = (x / 2) * 4;
+                if let (Some(&u), Some(&v)) = (fr.get(pair + 1), fr.get(pair + 3)) {
+                    su += u64::from(u);
+                    sv += u64::from(v);
+                    n += 1;
+                }
+            }
+        }
+        // rounded means (each at most 255); no pixel: [0, 0]
+        let mean = |sum: u64| (sum + n / 2).checked_div(n).map_or(0, |m| m.min(255) as u8);
+        b.chroma = [mean(su), mean(sv)];
     }
     Ok(())
 }
@@ -425,6 +471,46 @@ mod tests {
         let mut l = LabelMapMut::new(&mut labels, w, h, w as usize).unwrap();
         label(&m, p, &mut l, &mut parent, &mut area, &mut out).unwrap();
         (out, labels)
+    }
+
+    #[test]
+    fn chroma_is_the_mean_of_each_blobs_own_pixels() {
+        // two blobs on a 4x2 frame: the left column pair and the right column pair
+        #[rustfmt::skip]
+        let img: [u8; 8] = [
+            200, 0, 0, 200,
+            200, 0, 0, 200,
+        ];
+        let p = BlobParams {
+            min_area: 1,
+            ..Default::default()
+        };
+        let (mut b, labels) = run(&img, 4, 2, &p);
+        assert_eq!(b.list.len(), 2);
+        assert!(
+            b.list.iter().all(|x| x.chroma == [0, 0]),
+            "not measured yet"
+        );
+        // YUYV: pixels 0-1 share (U, V) = (100, 150) on row 0, (102, 151) on row 1; pixels 2-3
+        // (60, 200) on both rows
+        #[rustfmt::skip]
+        let yuyv: [u8; 16] = [
+            50, 100, 50, 150, 50, 60, 50, 200,
+            50, 102, 50, 151, 50, 60, 50, 200,
+        ];
+        let frame = YuyvFrame::packed(&yuyv, 4, 2).unwrap();
+        let lm = LabelMap::new(&labels, 4, 2, 4).unwrap();
+        measure_chroma(&frame, &lm, &mut b).unwrap();
+        let of = |x: usize| b.list[usize::from(labels[x]) - 1].chroma;
+        assert_eq!(
+            of(0),
+            [101, 151],
+            "rounded mean of (100, 150) and (102, 151)"
+        );
+        assert_eq!(of(3), [60, 200]);
+        // a frame of another size is refused
+        let small = YuyvFrame::packed(&yuyv[..8], 4, 1).unwrap();
+        assert!(measure_chroma(&small, &lm, &mut b).is_err());
     }
 
     #[test]

@@ -95,6 +95,8 @@ pub struct Hypothesis {
     pub age: u32,
     /// Label of the blob it was associated with this frame (0: none).
     pub blob: u16,
+    /// Mean chroma `[U, V]` of the blob it was last associated with ([`crate::blobs::Blob::chroma`]).
+    pub chroma: [u8; 2],
     /// Frames in a row its centre has lain inside an older hypothesis's ellipse on the same
     /// blob ([`TrackParams::merge_after_frames`]).
     pub merging: u16,
@@ -347,6 +349,7 @@ impl<const H: usize> Tracker<H> {
                 unsupported: 0,
                 age: 0,
                 blob: blob.label,
+                chroma: blob.chroma,
                 merging: 0,
             };
             if self.hyps.push(h).is_err() {
@@ -411,6 +414,12 @@ impl<const H: usize> Tracker<H> {
                 h.ellipse = e;
                 h.unsupported = 0;
                 h.blob = c;
+                if let Some(b) = c
+                    .checked_sub(1)
+                    .and_then(|i| blobs.list.get(usize::from(i)))
+                {
+                    h.chroma = b.chroma;
+                }
             } else {
                 // lost: carried by its prediction
                 h.ellipse.cx += h.velocity[0];

@@ -112,12 +112,17 @@ pub struct LocateParams {
     /// The hand's end of an elongated skin object ([`Method::Stereo`]): a hand's object whose
     /// ellipse is at least [`LocateParams::hand_extremity_min_ratio`] times longer than wide —
     /// a bare forearm and its hand in one blob — is taken not at its centroid but this many
-    /// `(σ_major − σ_minor)` along its major axis, away from the shoulder, in both cameras,
-    /// then triangulated there (0 = off, the centroid; 0 by default).
+    /// `(σ_major − σ_minor)` along its major axis, away from the shoulder (1.0; 0 = off, the
+    /// thesis: the centroid). Where in space: [`LocateParams::hand_extremity_triangulated`];
+    /// the arm filters then weigh their hands against that end's pixels.
     pub hand_extremity: f32,
     /// How elongated (σ_major / σ_minor) a hand's object must be for
     /// [`LocateParams::hand_extremity`] (2.5): a hand alone is about 2:1.
     pub hand_extremity_min_ratio: f32,
+    /// Where [`LocateParams::hand_extremity`] puts the hand: on the left camera's ray through
+    /// the left object's end, at the object's (matched) depth (`false`), or triangulated from
+    /// both objects' ends (`true`, which carries both outlines' noise into the depth).
+    pub hand_extremity_triangulated: bool,
     /// Hands together ([`Method::Stereo`]): a hand located last frame that finds no object of
     /// its own takes the other hand's object when that lies within this distance of where it
     /// was, mm (250; 0 = off, the thesis, which gives the object to one hand only). Two hands
@@ -148,6 +153,11 @@ pub struct LocateParams {
     /// above the head when the person entered is the highest skin object): the head is chosen
     /// again among the other objects.
     pub head_max_step_mm: f32,
+    /// Colour of the hands ([`Method::Stereo`]): an object whose mean chroma (`U`, `V`, both
+    /// cameras' blobs) lies farther than this from the head's is not taken or kept as a hand,
+    /// in chroma units of 0–255 (0 = off, the thesis). The skin model, trained on everybody's
+    /// skin, passes skin-coloured clothes; one person's hands and face have one colour.
+    pub hand_chroma_max: f32,
 }
 
 /// A locator parameter outside its range.
@@ -172,7 +182,7 @@ impl LocateParams {
     /// Checks every field's range (NaN is never in range).
     pub fn validate(&self) -> Result<(), BadLocateParameter> {
         let fin = |v: f32, lo: f32, hi: f32| v.is_finite() && v >= lo && v <= hi;
-        let checks: [(bool, &'static str, &'static str); 26] = [
+        let checks: [(bool, &'static str, &'static str); 27] = [
             (self.min_age <= 1000, "min_age", "0..=1000"),
             (self.min_hypotheses <= 64, "min_hypotheses", "0..=64"),
             (
@@ -279,6 +289,11 @@ impl LocateParams {
                 "head_max_step_mm",
                 "in [0, 100000] mm",
             ),
+            (
+                fin(self.hand_chroma_max, 0.0, 255.0),
+                "hand_chroma_max",
+                "in [0, 255] chroma units",
+            ),
         ];
         match checks.iter().find(|c| !c.0) {
             Some(&(_, name, range)) => Err(BadLocateParameter { name, range }),
@@ -317,14 +332,16 @@ impl Default for LocateParams {
             min_hand_head_mm: 200.0,
             swap_margin_mm: 150.0,
             refine_px: 4,
-            hand_extremity: 0.0,
+            hand_extremity: 1.0,
             hand_extremity_min_ratio: 2.5,
+            hand_extremity_triangulated: false,
             share_hands_mm: 250.0,
             share_max_frames: 30,
             max_depth_from_head_mm: 900.0,
             depth_gate_after_frames: 10,
             max_area_ratio: 0.0,
             head_max_step_mm: 0.0,
+            hand_chroma_max: 0.0,
         }
     }
 }
@@ -392,6 +409,8 @@ pub struct Locator {
     shared: [u32; 3],
     /// Frames in a row the head has been located.
     head_frames: u32,
+    /// The head's mean chroma (`U`, `V`) where it was last located.
+    head_chroma: Option<[f32; 2]>,
 }
 
 /// The hypotheses of one camera assigned to head, left hand, right hand (by id, or freshly).
@@ -637,6 +656,7 @@ impl Locator {
             last: [None; 3],
             shared: [0; 3],
             head_frames: 0,
+            head_chroma: None,
         }
     }
 
@@ -651,6 +671,7 @@ impl Locator {
         self.last = [None; 3];
         self.shared = [0; 3];
         self.head_frames = 0;
+        self.head_chroma = None;
     }
 
     /// The parameters.
@@ -736,11 +757,37 @@ impl Locator {
                 let _ = objects.push((i, j, x, gap));
             }
         }
+        // an object's mean chroma, both cameras' blobs
+        let chroma = |k: usize| -> Option<[f32; 2]> {
+            let o = objects.get(k)?;
+            let (a, b) = (left.get(o.0)?.chroma, right.get(o.1)?.chroma);
+            Some([
+                0.5 * (f32::from(a[0]) + f32::from(b[0])),
+                0.5 * (f32::from(a[1]) + f32::from(b[1])),
+            ])
+        };
+        let head_chroma = self.head_chroma;
+        // an object of the head's colour, or the colour test off
+        let hand_coloured = |k: usize| {
+            p.hand_chroma_max <= 0.0
+                || match (head_chroma, chroma(k)) {
+                    (Some(h), Some(c)) => {
+                        let (du, dv) = (c[0] - h[0], c[1] - h[1]);
+                        du * du + dv * dv <= p.hand_chroma_max * p.hand_chroma_max
+                    }
+                    _ => true,
+                }
+        };
         let mut used = [false; 8];
         let mut chosen: [Option<usize>; 3] = [None; 3];
         // targets kept by their hypotheses, then by nearness to their last place
         let last: [Option<Vec3>; 3] = core::array::from_fn(|t| self.last[t]);
-        for ((c, &[il, ir]), &shared) in chosen.iter_mut().zip(&self.ids).zip(&self.shared) {
+        for (t, ((c, &[il, ir]), &shared)) in chosen
+            .iter_mut()
+            .zip(&self.ids)
+            .zip(&self.shared)
+            .enumerate()
+        {
             // a hand sharing the other's object does not claim it by its ids
             if il == 0 || shared > 0 {
                 continue;
@@ -748,6 +795,7 @@ impl Locator {
             if let Some(k) = objects.iter().position(|o| {
                 left.get(o.0).map(|h| h.id) == Some(il) && right.get(o.1).map(|h| h.id) == Some(ir)
             }) && !used[k]
+                && (t == Target::Head as usize || hand_coloured(k))
             {
                 used[k] = true;
                 *c = Some(k);
@@ -787,7 +835,7 @@ impl Locator {
         // the hands by nearness to their last places, the two together (the pairing with the
         // smaller total distance, so crossing hands do not swap)
         let free: heapless::Vec<usize, 8> = (0..objects.len())
-            .filter(|&k| !used[k] && hand_like(objects[k].2))
+            .filter(|&k| !used[k] && hand_like(objects[k].2) && hand_coloured(k))
             .collect();
         let cost = |t: usize, k: Option<usize>| -> f32 {
             match (last[t], k.and_then(|k| objects.get(k))) {
@@ -852,7 +900,7 @@ impl Locator {
                 }
                 let x = objects[k].2;
                 let d = x.sub(h).norm();
-                if d > 1500.0 || beside(rig, h, x) < p.min_hand_head_mm {
+                if d > 1500.0 || beside(rig, h, x) < p.min_hand_head_mm || !hand_coloured(k) {
                     continue;
                 }
                 let side = if x.sub(h).dot(left_dir) >= 0.0 { 1 } else { 2 };
@@ -904,6 +952,9 @@ impl Locator {
         for t in [1, 2] {
             self.shared[t] = if sharing[t] { self.shared[t] + 1 } else { 0 };
         }
+        if let Some(c) = chosen[0].and_then(chroma) {
+            self.head_chroma = Some(c);
+        }
         self.head_frames = if chosen[0].is_some() {
             self.head_frames.saturating_add(1)
         } else {
@@ -924,6 +975,10 @@ impl Locator {
                 self.depth[t] = None;
             }
             self.ids[t] = ids;
+            let x = match &skin {
+                Some(m) if p.refine_px > 0 => refine_match(rig, m, &a, x, p.refine_px).unwrap_or(x),
+                _ => x,
+            };
             // a hand's elongated object (a bare forearm with it): its end away from the shoulder
             let tip = (t != Target::Head as usize && p.hand_extremity > 0.0)
                 .then_some(head_now)
@@ -938,33 +993,35 @@ impl Locator {
                     let shoulder = h
                         .add(Vec3::new(0.0, SHOULDER_GUESS_DROP_MM, 0.0))
                         .add(left_dir.scale(side * SHOULDER_GUESS_SIDE_MM));
-                    let (sl, sr) = (
-                        rig.left.project(shoulder).ok()?,
-                        rig.right.project(shoulder).ok()?,
-                    );
                     let (k, q) = (p.hand_extremity, p.hand_extremity_min_ratio);
-                    let (el, er) = (
-                        extremity(&a.ellipse, sl, k, q)?,
-                        extremity(&b.ellipse, sr, k, q)?,
-                    );
-                    let (x, gap) = rig.triangulate(el, er).ok()?;
-                    (gap <= p.max_ray_gap_mm && in_room(rig, &p, x)).then_some(x)
+                    let el = extremity(&a.ellipse, rig.left.project(shoulder).ok()?, k, q)?;
+                    if p.hand_extremity_triangulated {
+                        let er = extremity(&b.ellipse, rig.right.project(shoulder).ok()?, k, q)?;
+                        let (x, gap) = rig.triangulate(el, er).ok()?;
+                        (gap <= p.max_ray_gap_mm && in_room(rig, &p, x)).then_some((x, [el, er]))
+                    } else {
+                        // on the left camera's ray through the end, at the object's depth
+                        let ray = rig.left.back_project(el[0], el[1]).ok()?;
+                        let tip = ray
+                            .origin_mm
+                            .add(ray.direction.scale(x.sub(ray.origin_mm).norm()));
+                        let er = rig.right.project(tip).ok()?;
+                        in_room(rig, &p, tip).then_some((tip, [el, er]))
+                    }
                 });
-            let x = match (&skin, tip) {
-                (_, Some(x)) => x,
-                (Some(m), None) if p.refine_px > 0 => {
-                    refine_match(rig, m, &a, x, p.refine_px).unwrap_or(x)
-                }
-                _ => x,
+            // the arm filters weigh the hand's projection against where the hand is seen
+            let (x, pixels) = match tip {
+                Some((tip, [el, er])) => (tip, [el, er]),
+                None => (
+                    x,
+                    [[a.ellipse.cx, a.ellipse.cy], [b.ellipse.cx, b.ellipse.cy]],
+                ),
             };
             let x = self.settle(t, rig, x);
             self.last[t] = Some(x);
             out.targets[t] = Some(Seen {
                 ids,
-                pixels: [
-                    Some([a.ellipse.cx, a.ellipse.cy]),
-                    Some([b.ellipse.cx, b.ellipse.cy]),
-                ],
+                pixels: [Some(pixels[0]), Some(pixels[1])],
                 position_mm: Some(x),
                 quality: gap,
             });
@@ -1172,6 +1229,7 @@ mod tests {
             unsupported: 0,
             age: 10,
             blob: 1,
+            chroma: [0, 0],
             merging: 0,
         }
     }
@@ -1334,6 +1392,93 @@ mod tests {
         // shared for at most share_max_frames frames in a row
         assert!(run(250.0, 3).0.is_some());
         assert_eq!(run(250.0, 4).0, None);
+    }
+
+    #[test]
+    fn an_object_not_of_the_heads_colour_is_neither_taken_nor_kept_as_a_hand() {
+        let rig = rig();
+        let pts = person();
+        const FACE: [u8; 2] = [110, 152];
+        const CLOTH: [u8; 2] = [138, 170];
+        // the right hand's place, taken by a skin-coloured piece of clothing
+        let run = |hand_chroma_max: f32| {
+            let p = LocateParams {
+                hand_chroma_max,
+                ..Default::default()
+            };
+            let mut loc = Locator::new(p);
+            let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+            let (mut l, mut r) = hyps(&rig, &pts, 0.0);
+            for h in l.iter_mut().chain(r.iter_mut()) {
+                h.chroma = FACE;
+            }
+            // the first frame: the head and the left hand, of one colour
+            loc.update(&rig, &l[..2], &r[..2], None, 0.0, &mut rng);
+            // the second: the cloth where the right hand would be
+            l[2].chroma = CLOTH;
+            r[2].chroma = CLOTH;
+            let new = loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            // the third: the left hand's blob turns the cloth's colour (it merged with it)
+            l[1].chroma = CLOTH;
+            r[1].chroma = CLOTH;
+            let kept = loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            (
+                new.position(Target::RightHand).is_some(),
+                kept.position(Target::LeftHand).is_some(),
+                kept.position(Target::Head).is_some(),
+            )
+        };
+        assert_eq!(run(0.0), (true, true, true), "off: colour is not looked at");
+        // 28 chroma units apart in U and 18 in V: far beyond 12
+        assert_eq!(run(12.0), (false, false, true));
+        assert_eq!(run(40.0), (true, true, true), "within 40 units");
+    }
+
+    #[test]
+    fn an_elongated_hands_object_is_located_at_its_end_at_the_objects_depth() {
+        let rig = rig();
+        let pts = person();
+        let (mut l, mut r) = hyps(&rig, &pts, 0.0);
+        // the left hand's object: a bare forearm with the hand, 3 times longer than wide,
+        // upright in both images (the shoulder above it)
+        for h in [&mut l[1], &mut r[1]] {
+            h.ellipse.cyy = 81.0;
+        }
+        let p = LocateParams {
+            hand_extremity: 1.0,
+            ..Default::default()
+        };
+        let mut loc = Locator::new(p);
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+        // the shoulder is guessed from the head kept from the frame before (the tip at the same
+        // depth as the centroid, so the depth smoothing does not move it)
+        loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+        let out = loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+        let seen = out.targets[Target::LeftHand as usize].unwrap();
+        // the end: (σ_major − σ_minor) = 6 px below the centroid, away from the shoulder
+        let c = [l[1].ellipse.cx, l[1].ellipse.cy];
+        let tip = seen.pixels[0].unwrap();
+        assert!((tip[0] - c[0]).abs() < 1e-3 && (tip[1] - (c[1] + 6.0)).abs() < 1e-3);
+        // on the ray through it, at the centroids' depth (and the hand's offset behind it)
+        let o = rig.left.centre_mm();
+        let depth = expected(&rig, pts[1], p.hand_offset_mm).sub(o).norm();
+        let ray = rig.left.back_project(tip[0], tip[1]).unwrap();
+        let want = o.add(ray.direction.scale(depth));
+        let x = out.position(Target::LeftHand).unwrap();
+        assert!(x.sub(want).norm() < 2.0, "{x:?} vs {want:?}");
+        // the arm filters see the hand where it was put, in the right image too
+        let q = rig
+            .right
+            .project(x.sub(ray.direction.scale(p.hand_offset_mm)))
+            .unwrap();
+        let rp = seen.pixels[1].unwrap();
+        assert!(
+            (q[0] - rp[0]).abs() < 0.05 && (q[1] - rp[1]).abs() < 0.05,
+            "{q:?} vs {rp:?}"
+        );
+        // a round object stays at its centroid
+        let rh = out.targets[Target::RightHand as usize].unwrap();
+        assert_eq!(rh.pixels[0], Some([l[2].ellipse.cx, l[2].ellipse.cy]));
     }
 
     #[test]
@@ -1514,6 +1659,8 @@ mod tests {
             (with(|p| p.depth_smoothing = 1.0), "depth_smoothing"),
             (with(|p| p.hand_extremity = -0.5), "hand_extremity"),
             (with(|p| p.max_depth_mm = 500.0), "max_depth_mm"),
+            (with(|p| p.hand_chroma_max = 256.0), "hand_chroma_max"),
+            (with(|p| p.hand_chroma_max = f32::NAN), "hand_chroma_max"),
         ] {
             let e = p.validate().unwrap_err();
             assert_eq!(e.name, name);

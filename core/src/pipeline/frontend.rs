@@ -234,6 +234,7 @@ impl<'a, const K: usize, const C: usize, const L: usize> FrontEnd<'a, K, C, L> {
                 &mut self.blobs,
             )
             .map_err(FrontEndError::Blobs)?;
+            blobs::measure_chroma(frame, &l.as_plane(), &mut self.blobs).map_err(img)?;
         }
         for (k, &lab) in self.kept.iter_mut().zip(self.labels.iter()) {
             *k = if lab != 0 { 255 } else { 0 };

@@ -17,7 +17,8 @@
 //! - frontend: background params, skin model and params, blob params, `grace` u16, `scale` f32,
 //!   `support_at_rest` u8 (0 or 1), `merge_after_frames` u16, `min_support_px` f32,
 //!   `recapture` f32, `w h` u16, `n` u32, `n` YUYV frames;
-//!   output per frame the counts and hashes of every stage and every hypothesis.
+//!   output per frame the counts and hashes of every stage and every hypothesis (its mean
+//!   chroma too).
 
 use super::{Reader, VectorError, Work, Writer};
 use crate::background::{BackgroundModel, BackgroundParams, BoardBackground};
@@ -457,6 +458,7 @@ pub(super) fn compute_frontend(
         let mut l = LabelMapMut::new(labels, width, height, ws).map_err(bad)?;
         blobs::label(&skin_img, &blp, &mut l, parent, area, &mut out)
             .map_err(|_| VectorError::BadInput)?;
+        blobs::measure_chroma(&f, &l.as_plane(), &mut out).map_err(bad)?;
         for y in 0..height {
             if let (Some(lr), Some(kr)) = (
                 l.as_plane().row(y),
@@ -495,6 +497,7 @@ pub(super) fn compute_frontend(
             ])?;
             w.u16(h.unsupported)?;
             w.u16(h.blob)?;
+            w.bytes(&h.chroma)?;
         }
     }
     Ok(frames)

@@ -447,12 +447,15 @@ fn tracker_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::
         tracker::encode_tracker(wr, &rig, &particles, &skin, w, h, &refs[..8])
     })?;
     // the measured options that are not defaults: support ellipses of at least 6 px, the
-    // hand's end of an elongated skin object, recapture, pairs of like size, the head's step
-    // limit; and the thesis's pairing (no depth gate) and hands never shared
+    // hand's end of an elongated skin object triangulated from both ends, recapture, pairs of
+    // like size, the head's step limit, the hands' colour; and the thesis's pairing (no depth
+    // gate) and hands never shared
     let mut options = params;
     options.frontend.track.min_support_px = 6.0;
     options.frontend.track.recapture = 1.5;
     options.locate.hand_extremity = 1.5;
+    options.locate.hand_extremity_triangulated = true;
+    options.locate.hand_chroma_max = 12.0;
     options.locate.max_area_ratio = 2.0;
     options.locate.head_max_step_mm = 100.0;
     options.locate.max_depth_from_head_mm = 0.0;
