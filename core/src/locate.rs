@@ -90,8 +90,10 @@ pub struct LocateParams {
     pub head_depth_smoothing: f32,
     /// A measured depth this far from the smoothed one is ignored for up to 5 frames, mm (250).
     pub depth_jump_mm: f32,
-    /// How far behind its skin's centroid (the face) the head's centre lies, along the ray, mm
-    /// (70).
+    /// How far behind its skin's triangulated centroid (the face) the head's centre lies, along
+    /// the ray, mm (40). Not the face's surface: the two images' skin outlines run along the
+    /// hairline, jaw and cheeks, about as deep as the head's centre, so the match lies well
+    /// behind the nose (70, the face's depth, put the head 73 mm too far on `p01`).
     pub head_offset_mm: f32,
     /// How far behind its skin's centroid a hand's centre lies, mm (20).
     pub hand_offset_mm: f32,
@@ -327,7 +329,7 @@ impl Default for LocateParams {
             depth_smoothing: 0.7,
             head_depth_smoothing: 0.9,
             depth_jump_mm: 250.0,
-            head_offset_mm: 70.0,
+            head_offset_mm: 40.0,
             hand_offset_mm: 20.0,
             min_hand_head_mm: 200.0,
             swap_margin_mm: 150.0,
