@@ -227,9 +227,10 @@ pub fn load_csv(path: &Path) -> Result<Vec<Frame>, LoadError> {
     parse_csv(open(path)?, path)
 }
 
-/// Converts a tagstream tick to the CSV clock.
+/// Converts a tagstream tick to the CSV clock (in 128 bits: a tick of any size converts, and
+/// the time, 1000/49875 of it, fits).
 pub fn tick_to_time(tick: u64) -> u64 {
-    (tick * 1000 + 49875 / 2) / 49875
+    ((u128::from(tick) * 1000 + 49875 / 2) / 49875) as u64
 }
 
 /// Parses a tagstream from any reader; `path` names the source in errors.
@@ -508,6 +509,14 @@ mod tests {
         assert!(e.to_string().contains("header"), "{e}");
         let e = parse_tagstream(&b"XQPCTick;Tag\n5;G13 x\n"[..], Path::new("t")).unwrap_err();
         assert!(e.to_string().contains("G1..G12"), "{e}");
+        // the fuzzer's input: a tick whose time overflowed the clock's 64-bit arithmetic
+        let big = "XQPCTick;Tag\n1234568888888888887;G3 \n;G20\n";
+        let e = parse_tagstream(big.as_bytes(), Path::new("t")).unwrap_err();
+        assert_eq!(e.line, Some(3), "{e}");
+        let t = parse_tagstream(&big.as_bytes()[..37], Path::new("t")).unwrap();
+        assert_eq!(t[0].time, 24_753_260_930_103_035);
+        assert_eq!(tick_to_time(u64::MAX), 369_859_530_299_940_885);
+        assert_eq!(tick_to_time(49875), 1000);
     }
 
     #[test]
