@@ -93,7 +93,7 @@ pub struct LocateParams {
     /// How far behind its skin's triangulated centroid (the face) the head's centre lies, along
     /// the ray, mm (40). Not the face's surface: the two images' skin outlines run along the
     /// hairline, jaw and cheeks, about as deep as the head's centre, so the match lies well
-    /// behind the nose (70, the face's depth, put the head 73 mm too far on `p01`).
+    /// behind the nose (docs/tracker-experiments.md has the measurement).
     pub head_offset_mm: f32,
     /// How far behind its skin's centroid a hand's centre lies, mm (20).
     pub hand_offset_mm: f32,
@@ -977,12 +977,9 @@ impl Locator {
                 self.depth[t] = None;
             }
             self.ids[t] = ids;
-            let x = match &skin {
-                Some(m) if p.refine_px > 0 => refine_match(rig, m, &a, x, p.refine_px).unwrap_or(x),
-                _ => x,
-            };
-            // a hand's elongated object (a bare forearm with it): its end away from the shoulder
-            let tip = (t != Target::Head as usize && p.hand_extremity > 0.0)
+            // a hand's elongated object (a bare forearm with it): its end away from the shoulder,
+            // in the left image
+            let end = (t != Target::Head as usize && p.hand_extremity > 0.0)
                 .then_some(head_now)
                 .flatten()
                 .and_then(|h| {
@@ -997,27 +994,43 @@ impl Locator {
                         .add(left_dir.scale(side * SHOULDER_GUESS_SIDE_MM));
                     let (k, q) = (p.hand_extremity, p.hand_extremity_min_ratio);
                     let el = extremity(&a.ellipse, rig.left.project(shoulder).ok()?, k, q)?;
-                    if p.hand_extremity_triangulated {
+                    Some((el, shoulder))
+                });
+            // the end triangulated with the right image's end (no sub-pixel match needed) …
+            let triangulated =
+                end.filter(|_| p.hand_extremity_triangulated)
+                    .and_then(|(el, shoulder)| {
+                        let (k, q) = (p.hand_extremity, p.hand_extremity_min_ratio);
                         let er = extremity(&b.ellipse, rig.right.project(shoulder).ok()?, k, q)?;
                         let (x, gap) = rig.triangulate(el, er).ok()?;
                         (gap <= p.max_ray_gap_mm && in_room(rig, &p, x)).then_some((x, [el, er]))
-                    } else {
-                        // on the left camera's ray through the end, at the object's depth
-                        let ray = rig.left.back_project(el[0], el[1]).ok()?;
-                        let tip = ray
-                            .origin_mm
-                            .add(ray.direction.scale(x.sub(ray.origin_mm).norm()));
-                        let er = rig.right.project(tip).ok()?;
-                        in_room(rig, &p, tip).then_some((tip, [el, er]))
-                    }
-                });
-            // the arm filters weigh the hand's projection against where the hand is seen
-            let (x, pixels) = match tip {
-                Some((tip, [el, er])) => (tip, [el, er]),
-                None => (
-                    x,
-                    [[a.ellipse.cx, a.ellipse.cy], [b.ellipse.cx, b.ellipse.cy]],
-                ),
+                    });
+            // … or on the left camera's ray through it at the object's matched depth; the arm
+            // filters weigh the hand's projection against where the hand is seen
+            let (x, pixels) = match triangulated {
+                Some(v) => v,
+                None => {
+                    let x = match &skin {
+                        Some(m) if p.refine_px > 0 => {
+                            refine_match(rig, m, &a, x, p.refine_px).unwrap_or(x)
+                        }
+                        _ => x,
+                    };
+                    let at_depth =
+                        end.filter(|_| !p.hand_extremity_triangulated)
+                            .and_then(|(el, _)| {
+                                let ray = rig.left.back_project(el[0], el[1]).ok()?;
+                                let tip = ray
+                                    .origin_mm
+                                    .add(ray.direction.scale(x.sub(ray.origin_mm).norm()));
+                                let er = rig.right.project(tip).ok()?;
+                                in_room(rig, &p, tip).then_some((tip, [el, er]))
+                            });
+                    at_depth.unwrap_or((
+                        x,
+                        [[a.ellipse.cx, a.ellipse.cy], [b.ellipse.cx, b.ellipse.cy]],
+                    ))
+                }
             };
             let x = self.settle(t, rig, x);
             self.last[t] = Some(x);
