@@ -1,9 +1,11 @@
 //! The equivalence run shared by the emulated board and the host build of firmware-sim: parse a
 //! vector file, recompute every vector with `gesticam-core`, compare bit for bit, print one line
-//! per group, and decide the exit status.
+//! per group, and decide the exit status; or stream a whole pipeline sequence (`.gcs`,
+//! [`gesticam_core::vectors::sequence`]) frame by frame and compare every frame's record.
 #![no_std]
 
 use core::fmt;
+use gesticam_core::vectors::sequence::{self, CheckBuffers, Source};
 use gesticam_core::vectors::{Group, VectorFile, Work, check_all};
 
 /// Every vector identical.
@@ -72,6 +74,55 @@ pub fn run(
         EXIT_IDENTICAL
     } else {
         out(format_args!("{} of {n} vectors differ", n - same));
+        EXIT_MISMATCH
+    }
+}
+
+/// Streams the `.gcs` sequence `src` reads through the whole pipeline, comparing every frame's
+/// record with the stored one; prints one summary line through `out` and returns the exit
+/// status ([`EXIT_IDENTICAL`], [`EXIT_MISMATCH`] or [`EXIT_BAD_FILE`]).
+pub fn run_sequence(
+    src: &mut impl Source,
+    bufs: CheckBuffers<'_>,
+    work: &mut Work<'_>,
+    clock: impl FnMut() -> u64,
+    unit: ClockUnit,
+    mut out: impl FnMut(fmt::Arguments<'_>),
+) -> u32 {
+    let c = match sequence::check(src, bufs, work, clock) {
+        Ok(c) => c,
+        Err(e) => {
+            out(format_args!("sequence rejected: {e}"));
+            return EXIT_BAD_FILE;
+        }
+    };
+    let (label, total) = match unit {
+        ClockUnit::QemuTicks => ("instructions", c.clock * 40),
+        ClockUnit::Nanos => ("host_ns", c.clock),
+    };
+    let verdict = if c.all_identical() {
+        "identical"
+    } else {
+        "MISMATCH"
+    };
+    out(format_args!(
+        "sequence           {verdict:<9} frames {} identical {} status {} events {} {label} {total} ({} per stereo frame)",
+        c.frames,
+        c.identical,
+        if c.status_identical {
+            "identical"
+        } else {
+            "differs"
+        },
+        c.events,
+        total / u64::from(c.frames.max(1)),
+    ));
+    if let Some(i) = c.first_mismatch {
+        out(format_args!("first differing frame: {i}"));
+    }
+    if c.all_identical() && c.frames > 0 {
+        EXIT_IDENTICAL
+    } else {
         EXIT_MISMATCH
     }
 }

@@ -218,34 +218,44 @@ pub fn handle(a: &Args) -> Result<()> {
     if let Some(p) = &a.truth {
         let text =
             std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
-        let mut tags = Vec::new();
+        let mut truth = Vec::new();
         for (i, l) in text.lines().enumerate() {
             let t: crate::synth::output::TruthFrame = serde_json::from_str(l)
                 .with_context(|| format!("{}:{}: not a truth frame", p.display(), i + 1))?;
-            if let Some(g) = t
+            truth.push(t);
+        }
+        print_tag_match(&truth, &decided);
+    }
+    Ok(())
+}
+
+/// Prints a scene's tags (from its truth) and how many the events `decided` (frame, gesture)
+/// match by the MSRC-12 protocol (an event of the tag's gesture within 15 frames).
+pub fn print_tag_match(truth: &[crate::synth::output::TruthFrame], decided: &[(usize, u8)]) {
+    let tags: Vec<_> = truth
+        .iter()
+        .filter_map(|t| {
+            let g = t
                 .tag
                 .as_deref()
                 .and_then(crate::recognition::features::gesture_index)
-                .filter(|g| usize::from(*g) < crate::recognition::features::GESTURES)
-            {
-                tags.push(crate::recognition::sequence::TagFrame {
-                    frame: t.frame,
-                    gesture: g,
-                });
-            }
-        }
-        let shown: Vec<String> = tags
-            .iter()
-            .map(|t| format!("{} at {}", gesture_name(t.gesture), t.frame))
-            .collect();
-        println!("tags: {}", shown.join(", "));
-        let c = crate::recognition::eval::match_events(&decided, &tags);
-        let matched: u32 = c.tp.iter().sum();
-        println!(
-            "{matched} of {} tags matched by an event of their gesture within 15 frames; {} events matched none",
-            tags.len(),
-            decided.len() as u32 - matched
-        );
-    }
-    Ok(())
+                .filter(|g| usize::from(*g) < crate::recognition::features::GESTURES)?;
+            Some(crate::recognition::sequence::TagFrame {
+                frame: t.frame,
+                gesture: g,
+            })
+        })
+        .collect();
+    let shown: Vec<String> = tags
+        .iter()
+        .map(|t| format!("{} at {}", gesture_name(t.gesture), t.frame))
+        .collect();
+    println!("tags: {}", shown.join(", "));
+    let c = crate::recognition::eval::match_events(decided, &tags);
+    let matched: u32 = c.tp.iter().sum();
+    println!(
+        "{matched} of {} tags matched by an event of their gesture within 15 frames; {} events matched none",
+        tags.len(),
+        decided.len() as u32 - matched
+    );
 }

@@ -1,5 +1,6 @@
-//! `gesticam vectors generate|generate-trained|check`: the shared test vectors — written by
-//! this host build, recomputed by any build (host, emulated board) and compared bit for bit.
+//! `gesticam vectors generate|generate-trained|check|sequence`: the shared test vectors —
+//! written by this host build, recomputed by any build (host, emulated board) and compared bit
+//! for bit — and whole streamed sequences for the board.
 
 use crate::recognition::dataset::{load_reporting, parse_subjects};
 use crate::recognition::features::FULL;
@@ -30,6 +31,10 @@ enum Action {
     /// Writes vectors of a trained model over recorded MSRC-12 feature sequences (for the
     /// emulated board: `GESTICAM_VECTORS=<out> cargo run -p gesticam-firmware-sim ...`).
     GenerateTrained(TrainedArgs),
+    /// Writes one rendered stereo sequence through the board's whole pipeline with a whole
+    /// trained model as a streamed sequence (`.gcs`) for the emulated board
+    /// (`GESTICAM_SEQUENCE=<out> scripts/board`), printing the events it announced.
+    Sequence(SequenceArgs),
     /// Recomputes every vector with this host build and compares bit for bit.
     Check {
         /// The vector file.
@@ -55,6 +60,7 @@ pub fn handle(a: &Args) -> Result<()> {
             Ok(())
         }
         Action::GenerateTrained(t) => trained(t),
+        Action::Sequence(s) => sequence(s),
         Action::Check { file } => check(file),
     }
 }
@@ -207,6 +213,118 @@ fn trained(a: &TrainedArgs) -> Result<()> {
         total_frames,
         a.formats,
         formats.len() * total_frames
+    );
+    Ok(())
+}
+
+/// `gesticam vectors sequence`.
+#[derive(clap::Args, Debug)]
+struct SequenceArgs {
+    /// A scene folder of `gesticam synth`, rendered at 160x120 (`--size 160x120`).
+    #[arg(long)]
+    scenes: PathBuf,
+    /// The sequence (default: the scene's first).
+    #[arg(long)]
+    name: Option<String>,
+    /// A model trained with `--features camera`: every ensemble member runs.
+    #[arg(long, default_value = "host/config/model")]
+    model: PathBuf,
+    /// At most this many stereo frames (0: all).
+    #[arg(long, default_value_t = 0)]
+    max_frames: usize,
+    /// A TOML of tracker parameters.
+    #[arg(long)]
+    tracker_config: Option<PathBuf>,
+    /// The skin model (`--skin-table`, `--skin-bands`, `--skin-smooth`).
+    #[command(flatten)]
+    skin: crate::track_cmd::SkinSource,
+    /// Where to write the `.gcs` file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `gesticam vectors sequence`: writes the file, prints its size and the events.
+fn sequence(a: &SequenceArgs) -> Result<()> {
+    use crate::recognition::features::GESTURE_NAMES;
+    use crate::tracker::scenes::Scene;
+    let mut inputs: Vec<(&str, &std::path::Path)> =
+        vec![("--scenes", &a.scenes), ("--model", &a.model)];
+    if let Some(c) = &a.tracker_config {
+        inputs.push(("--tracker-config", c));
+    }
+    crate::output::refuse_clashes(&[("--out", &a.out)], &inputs)?;
+    let params = crate::track_cmd::load_tracker_params(a.tracker_config.as_deref())?;
+    let model = crate::run_cmd::camera_model(&a.model)?;
+    let (settings, blobs) = crate::vectors::sequence::camera_model_nets(&model, &a.model, false)?;
+    let nets: Vec<_> = blobs.iter().map(|(r, b)| (*r, b.as_slice())).collect();
+    let scene = Scene::open(&a.scenes)?;
+    let name = match &a.name {
+        Some(n) => n.clone(),
+        None => scene
+            .names
+            .first()
+            .cloned()
+            .with_context(|| format!("{}: no sequence", a.scenes.display()))?,
+    };
+    if !scene.names.contains(&name) {
+        bail!("{}: no sequence named {name}", a.scenes.display());
+    }
+    let mut seq = scene.sequence(&name)?;
+    let total = seq.truth.len();
+    let frames = if a.max_frames == 0 {
+        total
+    } else {
+        a.max_frames.min(total)
+    };
+    let skin = crate::track_cmd::skin_model(&a.skin)?;
+    let file = std::fs::File::create(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let mut file = std::io::BufWriter::new(file);
+    let label = a.scenes.join(&name).display().to_string();
+    let mut next = |a: &mut Vec<u8>, b: &mut Vec<u8>| -> Result<bool> {
+        Ok(seq.left.next_into(a)? && seq.right.next_into(b)?)
+    };
+    let input = crate::vectors::sequence::Input {
+        next: &mut next,
+        name: &label,
+        frames: u32::try_from(frames).context("too many frames")?,
+    };
+    let t0 = Instant::now();
+    let written = crate::vectors::sequence::write(
+        &mut file, input, &scene.rig, &params, &skin, &settings, &nets,
+    );
+    drop(file);
+    let written = match written {
+        Ok(w) => w,
+        Err(e) => {
+            let _ = std::fs::remove_file(&a.out);
+            return Err(e);
+        }
+    };
+    let bytes = std::fs::metadata(&a.out)
+        .with_context(|| format!("cannot read {}", a.out.display()))?
+        .len();
+    for (f, g) in &written.events {
+        let n = GESTURE_NAMES.get(usize::from(*g)).copied().unwrap_or("?");
+        println!("frame {f:>6}  {n}");
+    }
+    let frames_run = written.frames as usize;
+    let truth: Vec<_> = seq.truth.iter().take(frames_run).cloned().collect();
+    let decided: Vec<(usize, u8)> = written
+        .events
+        .iter()
+        .map(|(f, g)| (*f as usize, *g))
+        .collect();
+    crate::run_cmd::print_tag_match(&truth, &decided);
+    println!(
+        "wrote {}: {} stereo frames of {name}, {} events, {} networks ({} bytes of header), {bytes} bytes, status {:?}, in {:.1} s",
+        a.out.display(),
+        written.frames,
+        written.events.len(),
+        written.networks,
+        written.header_bytes,
+        written.status,
+        t0.elapsed().as_secs_f64()
     );
     Ok(())
 }

@@ -2,7 +2,9 @@
 //! the host and on the emulated board — every group line parsed, every group present — and
 //! damage caught: a changed expected output in any group is a mismatch of that group (on the
 //! host and on the board), and a damaged file (flipped bits, trailing bytes, a doubled or cut
-//! file) is refused before anything runs.
+//! file) is refused before anything runs. A streamed sequence (the whole pipeline with the
+//! whole bundled model) is identical on the board, and a changed record or a cut file is
+//! caught there.
 
 use gesticam_core::vectors::{Group, VectorFile};
 use gesticam_firmware_sim::{ClockUnit, EXIT_BAD_FILE, EXIT_IDENTICAL, EXIT_MISMATCH, run};
@@ -155,9 +157,9 @@ fn firmware_elf() -> PathBuf {
     target.join("thumbv7em-none-eabihf/release/gesticam-firmware-sim")
 }
 
-/// Boots the board firmware on QEMU with a vector file; `None` when the firmware or QEMU is
-/// missing (a failure under `GESTICAM_REQUIRE_QEMU=1`, which `.ci/run` sets after building it).
-fn qemu_run(vectors: &std::path::Path) -> Option<(i32, String)> {
+/// The board firmware, when it and QEMU are there; `None` when either is missing (a failure
+/// under `GESTICAM_REQUIRE_QEMU=1`, which `.ci/run` sets after building it).
+fn board() -> Option<PathBuf> {
     let elf = firmware_elf();
     let have_qemu = Command::new("qemu-system-arm")
         .arg("--version")
@@ -177,13 +179,26 @@ fn qemu_run(vectors: &std::path::Path) -> Option<(i32, String)> {
         eprintln!("skipped: {why}");
         return None;
     }
+    Some(elf)
+}
+
+/// Boots the board firmware on QEMU with the runner's environment variable `var` naming
+/// `file` (`GESTICAM_VECTORS`, `GESTICAM_SEQUENCE`): exit code and output, or `None` without
+/// the board ([`board`]).
+fn qemu_with(var: &str, file: &std::path::Path) -> Option<(i32, String)> {
+    let elf = board()?;
     let out = Command::new(gesticam_tests::workspace_root().join("firmware-sim/qemu-run.sh"))
         .arg(&elf)
-        .env("GESTICAM_VECTORS", vectors)
+        .env(var, file)
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
     Some((out.status.code().unwrap_or(-1), text))
+}
+
+/// Boots the board firmware on QEMU with a vector file.
+fn qemu_run(vectors: &std::path::Path) -> Option<(i32, String)> {
+    qemu_with("GESTICAM_VECTORS", vectors)
 }
 
 #[test]
@@ -218,5 +233,51 @@ fn emulated_board_is_identical_and_catches_damage_in_every_group() {
     let (code, text) = qemu_run(&p).unwrap();
     assert_eq!(code, EXIT_BAD_FILE as i32, "{text}");
     assert!(text.contains("bytes after the end"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Boots the board firmware on QEMU streaming the `.gcs` sequence at `file`.
+fn qemu_sequence(file: &std::path::Path) -> Option<(i32, String)> {
+    qemu_with("GESTICAM_SEQUENCE", file)
+}
+
+#[test]
+fn emulated_board_streams_a_sequence_with_the_whole_model_and_catches_damage() {
+    let (file, written, frame_bytes) =
+        gesticam_host::vectors::sequence::tracker_scene_sequence().unwrap();
+    let dir = std::env::temp_dir().join(format!("gesticam-seq-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("scene.gcs");
+    std::fs::write(&good, &file).unwrap();
+    let Some((code, text)) = qemu_sequence(&good) else {
+        return;
+    };
+    assert_eq!(code, EXIT_IDENTICAL as i32, "{text}");
+    let want = format!(
+        "identical frames 14 identical 14 status identical events {} instructions",
+        written.events.len()
+    );
+    assert!(text.contains(&want), "{want}\n{text}");
+    // frame 3's stored record changed: the board names that frame
+    let at = gesticam_host::vectors::sequence::record_offset(&file, frame_bytes, 3).unwrap();
+    let mut changed = file.clone();
+    changed[at] ^= 0x10;
+    let p = dir.join("changed.gcs");
+    std::fs::write(&p, changed).unwrap();
+    let (code, text) = qemu_sequence(&p).unwrap();
+    assert_eq!(code, EXIT_MISMATCH as i32, "{text}");
+    assert!(
+        text.contains("identical 13 ") && text.contains("first differing frame: 3"),
+        "{text}"
+    );
+    // cut inside a frame: refused as truncated
+    let p = dir.join("cut.gcs");
+    std::fs::write(&p, &file[..file.len() / 2]).unwrap();
+    let (code, text) = qemu_sequence(&p).unwrap();
+    assert_eq!(code, EXIT_BAD_FILE as i32, "{text}");
+    assert!(
+        text.contains("sequence rejected: vector file or input truncated"),
+        "{text}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

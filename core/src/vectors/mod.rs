@@ -33,6 +33,7 @@ pub mod kinematics;
 pub mod particles;
 pub mod pipeline;
 pub mod recog;
+pub mod sequence;
 pub mod tracker;
 
 /// Magic bytes of a vector file.
@@ -222,8 +223,8 @@ pub struct Work<'a> {
     pub nets: &'a mut [recog::BoardNet],
     /// int16 networks of a `gestures` vector (14 KB each).
     pub nets_q: &'a mut [recog::BoardNetQ],
-    /// f32 networks over the camera feature set of a `pipeline` vector (27 KB each; up to
-    /// [`recog::MAX_NETS`] are used).
+    /// f32 networks over the camera feature set of a `pipeline` vector or a streamed sequence
+    /// (27 KB each; up to [`recog::MAX_NETWORKS`] are used: a 3-member ensemble of every role).
     pub camera_nets: &'a mut [recog::CameraNet],
 }
 
@@ -807,7 +808,7 @@ mod tests {
             std::vec![0; WORK_U32],
             std::vec![recog::BoardNet::ZERO; recog::MAX_NETWORKS],
             std::vec![recog::BoardNetQ::ZERO; recog::MAX_NETWORKS],
-            std::vec![recog::CameraNet::ZERO; recog::MAX_NETS],
+            std::vec![recog::CameraNet::ZERO; recog::MAX_NETWORKS],
         )
     }
 

@@ -59,6 +59,26 @@ pub fn encode_tracker(
     height: u16,
     frames: &[(&[u8], &[u8])],
 ) -> Result<(), VectorError> {
+    let n = u32::try_from(frames.len()).map_err(|_| VectorError::BadInput)?;
+    encode_tracker_header(w, rig, params, skin, width, height, n)?;
+    for (l, r) in frames {
+        w.bytes(l)?;
+        w.bytes(r)?;
+    }
+    Ok(())
+}
+
+/// Encodes a `tracker` input up to its frames: everything but the `frames` stereo frames that
+/// follow it.
+pub fn encode_tracker_header(
+    w: &mut Writer<'_>,
+    rig: &StereoRig,
+    params: &TrackerParams,
+    skin: &SkinModel,
+    width: u16,
+    height: u16,
+    frames: u32,
+) -> Result<(), VectorError> {
     w.u16(width)?;
     w.u16(height)?;
     let mut buf = [0u8; crate::camera::RIG_BLOB_MAX_BYTES];
@@ -74,12 +94,7 @@ pub fn encode_tracker(
     w.u32(used as u32)?;
     w.bytes(&pbuf[..used])?;
     super::frontend::encode_skin_model(w, skin)?;
-    w.u32(frames.len() as u32)?;
-    for (l, r) in frames {
-        w.bytes(l)?;
-        w.bytes(r)?;
-    }
-    Ok(())
+    w.u32(frames)
 }
 
 fn write_vec(w: &mut Writer<'_>, v: Vec3) -> Result<(), VectorError> {

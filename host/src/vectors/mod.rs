@@ -7,6 +7,7 @@
 //! all compare against the same bytes.
 
 pub mod scene;
+pub mod sequence;
 
 use gesticam_core::background::BackgroundParams;
 use gesticam_core::blobs::BlobParams;
@@ -63,7 +64,7 @@ impl Default for WorkBuffers {
             u32s: vec![0; vectors::WORK_U32],
             nets: vec![recog::BoardNet::ZERO; recog::MAX_NETWORKS],
             nets_q: vec![recog::BoardNetQ::ZERO; recog::MAX_NETWORKS],
-            camera_nets: vec![recog::CameraNet::ZERO; recog::MAX_NETS],
+            camera_nets: vec![recog::CameraNet::ZERO; recog::MAX_NETWORKS],
         }
     }
 }
@@ -583,38 +584,9 @@ pub type RoleBlobs = Vec<(Role, Vec<u8>)>;
 /// camera-feature network per role as f32 blobs, and the model's gate, normalisation and
 /// decision settings (with an ensemble of 1). What the `pipeline` group's trained vector runs.
 pub fn bundled_member_nets() -> anyhow::Result<(recog::RecogSettings<CAMERA_FEATURES>, RoleBlobs)> {
-    use crate::recognition::model::{Model, Nets};
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/model");
-    let model = Model::load(&dir)?;
-    let Nets::Camera(set) = &model.nets else {
-        anyhow::bail!(
-            "{}: the bundled model is not a camera-feature model",
-            dir.display()
-        );
-    };
-    let m = &model.manifest;
-    let e = m.ensemble.max(1);
-    let mut buf = vec![0u8; 1 << 16];
-    let mut nets = Vec::new();
-    for (entry, net) in m.nets.iter().zip(&set.f32).step_by(e) {
-        let n = blob::write_f32(net, blob::BlobId::UNSPECIFIED, &mut buf)
-            .map_err(|_| VectorError::OutputFull)?;
-        nets.push((entry.role, buf[..n].to_vec()));
-    }
-    if m.norm_mean.len() != CAMERA_FEATURES || m.norm_inv_std.len() != CAMERA_FEATURES {
-        anyhow::bail!("{}: normalisation of another feature count", dir.display());
-    }
-    let settings = recog::RecogSettings {
-        fixed: false,
-        gate: m.gate,
-        norm: PoseNorm {
-            mean: core::array::from_fn(|k| m.norm_mean[k]),
-            inv_std: core::array::from_fn(|k| m.norm_inv_std[k]),
-        },
-        decider: m.decider()?,
-        ensemble: 1,
-    };
-    Ok((settings, nets))
+    let model = crate::recognition::model::Model::load(&dir)?;
+    sequence::camera_model_nets(&model, &dir, true)
 }
 
 /// A seeded random board network of `I` inputs (weights uniform in ±2.4/(fan-in+1), the
