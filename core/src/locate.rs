@@ -150,11 +150,20 @@ pub struct LocateParams {
     /// paired only when their ellipses' areas differ by at most this factor (0 = off). The two
     /// cameras see one object at nearly the same size.
     pub max_area_ratio: f32,
-    /// Farthest the head moves across the left camera's ray in one frame, mm (0 = off, the
-    /// thesis). A head object that moved farther is a hand taken for the head (a hand raised
-    /// above the head when the person entered is the highest skin object): the head is chosen
-    /// again among the other objects.
+    /// Farthest the head moves across the left camera's ray in one frame, mm (60, 1.8 m/s at
+    /// 30 frames per second; 0 = off, the thesis). A head object that moved farther is not the
+    /// head (a hypothesis that left the face with a hand passing it, a pairing with another
+    /// object): the head is chosen again, by nearness to its last place, among the objects
+    /// within the limit (the limit grows by itself for each frame the head was missed).
     pub head_max_step_mm: f32,
+    /// Frames the head's last place is remembered after the head is lost ([`Method::Stereo`];
+    /// 30; 0 = off, the thesis). Without it a head missed for one frame (a hypothesis that left
+    /// its blob, a pairing that failed) is chosen afresh as the highest object, which is often
+    /// a raised hand; while remembered, the head is taken back only by nearness to its last
+    /// place (and within [`LocateParams::head_max_step_mm`] per frame missed, when that is on).
+    /// A head is remembered for no more frames than it had been located in a row before it was
+    /// lost: a head just found may be wrong, and must not keep the right one out for long.
+    pub head_memory_frames: u32,
     /// Colour of the hands ([`Method::Stereo`]): an object whose mean chroma (`U`, `V`, both
     /// cameras' blobs) lies farther than this from the head's is not taken or kept as a hand,
     /// in chroma units of 0–255 (0 = off, the thesis). The skin model, trained on everybody's
@@ -184,7 +193,7 @@ impl LocateParams {
     /// Checks every field's range (NaN is never in range).
     pub fn validate(&self) -> Result<(), BadLocateParameter> {
         let fin = |v: f32, lo: f32, hi: f32| v.is_finite() && v >= lo && v <= hi;
-        let checks: [(bool, &'static str, &'static str); 27] = [
+        let checks: [(bool, &'static str, &'static str); 28] = [
             (self.min_age <= 1000, "min_age", "0..=1000"),
             (self.min_hypotheses <= 64, "min_hypotheses", "0..=64"),
             (
@@ -292,6 +301,11 @@ impl LocateParams {
                 "in [0, 100000] mm",
             ),
             (
+                self.head_memory_frames <= 100_000,
+                "head_memory_frames",
+                "0..=100000",
+            ),
+            (
                 fin(self.hand_chroma_max, 0.0, 255.0),
                 "hand_chroma_max",
                 "in [0, 255] chroma units",
@@ -342,7 +356,8 @@ impl Default for LocateParams {
             max_depth_from_head_mm: 900.0,
             depth_gate_after_frames: 10,
             max_area_ratio: 0.0,
-            head_max_step_mm: 0.0,
+            head_max_step_mm: 60.0,
+            head_memory_frames: 30,
             hand_chroma_max: 0.0,
         }
     }
@@ -413,6 +428,9 @@ pub struct Locator {
     head_frames: u32,
     /// The head's mean chroma (`U`, `V`) where it was last located.
     head_chroma: Option<[f32; 2]>,
+    /// Where the head was last located, the frames since, and the frames in a row it had been
+    /// located then ([`LocateParams::head_memory_frames`]).
+    head_memory: Option<(Vec3, u32, u32)>,
 }
 
 /// The hypotheses of one camera assigned to head, left hand, right hand (by id, or freshly).
@@ -659,6 +677,7 @@ impl Locator {
             shared: [0; 3],
             head_frames: 0,
             head_chroma: None,
+            head_memory: None,
         }
     }
 
@@ -674,6 +693,7 @@ impl Locator {
         self.shared = [0; 3];
         self.head_frames = 0;
         self.head_chroma = None;
+        self.head_memory = None;
     }
 
     /// The parameters.
@@ -803,33 +823,43 @@ impl Locator {
                 *c = Some(k);
             }
         }
+        // where the head was: last frame, or while remembered, when it was last located
+        let (head_prev, missed) = match (last[0], self.head_memory) {
+            (Some(x), _) => (Some(x), 0),
+            (None, Some((x, m, seen))) if m <= p.head_memory_frames.min(seen) => (Some(x), m),
+            _ => (None, 0),
+        };
+        // a head does not fly: one that moved farther across the camera's ray than a head moves
+        // in a frame is a raised hand taken for the head; the head is chosen again among the
+        // other objects
+        let max_step = p.head_max_step_mm * (1 + missed) as f32;
+        let flew = |k: usize, prev: Vec3| {
+            p.head_max_step_mm > 0.0
+                && objects
+                    .get(k)
+                    .is_some_and(|o| beside(rig, prev, o.2) > max_step)
+        };
+        let mut not_head = None;
+        if let (Some(k), Some(prev)) = (chosen[0], head_prev)
+            && flew(k, prev)
+        {
+            used[k] = false;
+            chosen[0] = None;
+            not_head = Some(k);
+        }
         // the head by nearness to its last place
         if chosen[0].is_none()
-            && let Some(prev) = last[0]
+            && let Some(prev) = head_prev
             && let Some((_, k)) = objects
                 .iter()
                 .enumerate()
-                .filter(|(k, _)| !used[*k])
+                .filter(|(k, _)| !used[*k] && Some(*k) != not_head && !flew(*k, prev))
                 .map(|(k, o)| (o.2.sub(prev).norm(), k))
                 .filter(|(d, _)| *d <= 300.0)
                 .min_by(|a, b| a.0.total_cmp(&b.0))
         {
             used[k] = true;
             chosen[0] = Some(k);
-        }
-        // a head does not fly: one that moved farther across the camera's ray than a head moves
-        // in a frame is a raised hand taken for the head; the head is chosen again among the
-        // other objects
-        let mut not_head = None;
-        if p.head_max_step_mm > 0.0
-            && let (Some(k), Some(prev)) = (chosen[0], last[0])
-            && objects
-                .get(k)
-                .is_some_and(|o| beside(rig, prev, o.2) > p.head_max_step_mm)
-        {
-            used[k] = false;
-            chosen[0] = None;
-            not_head = Some(k);
         }
         let head_now = chosen[0].and_then(|k| objects.get(k)).map(|o| o.2);
         // objects this near the head are more of the head (hair, an ear), not a hand
@@ -881,8 +911,10 @@ impl Locator {
                 }
             }
         }
-        // a new head: the highest free object, once enough objects are seen
+        // a new head: the highest free object, once enough objects are seen (never while the
+        // head's last place is remembered)
         if chosen[0].is_none()
+            && head_prev.is_none()
             && objects.len() >= p.min_hypotheses as usize
             && let Some((k, _)) = objects
                 .iter()
@@ -962,6 +994,11 @@ impl Locator {
         } else {
             0
         };
+        if chosen[0].is_none() {
+            self.head_memory = self.head_memory.and_then(|(x, m, seen)| {
+                (m < p.head_memory_frames.min(seen)).then_some((x, m.saturating_add(1), seen))
+            });
+        }
         let mut out = Located::default();
         for t in 0..3 {
             let Some(k) = chosen[t] else {
@@ -1034,6 +1071,11 @@ impl Locator {
             };
             let x = self.settle(t, rig, x);
             self.last[t] = Some(x);
+            if t == Target::Head as usize {
+                // remembered for as long as it was seen in a row, at most head_memory_frames:
+                // a head just found may be wrong, and must not keep the right one out for long
+                self.head_memory = Some((x, 0, self.head_frames));
+            }
             out.targets[t] = Some(Seen {
                 ids,
                 pixels: [Some(pixels[0]), Some(pixels[1])],
@@ -1527,6 +1569,80 @@ mod tests {
         };
         assert_eq!(run(0.0), [1, 11], "off: the head follows its hypotheses");
         assert_eq!(run(100.0), [4, 14], "on: the face is the head");
+    }
+
+    #[test]
+    fn a_lost_head_is_taken_back_near_its_last_place_not_as_the_highest_object() {
+        let rig = rig();
+        let pts = person();
+        // a raised right hand, higher than the head and beside it
+        let raised = pts[0].add(Vec3::new(-250.0, -350.0, -100.0));
+        let run = |head_memory_frames: u32, missed: usize| {
+            let p = LocateParams {
+                head_memory_frames,
+                ..Default::default()
+            };
+            let mut loc = Locator::new(p);
+            let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+            let (l, r) = hyps(&rig, &pts, 0.0);
+            // the head and the left hand, ten frames
+            for _ in 0..10 {
+                loc.update(&rig, &l[..2], &r[..2], None, 0.0, &mut rng);
+            }
+            // the head's hypotheses are gone for `missed` frames
+            for _ in 0..missed {
+                loc.update(&rig, &l[1..2], &r[1..2], None, 0.0, &mut rng);
+            }
+            // the face comes back on new hypotheses, and the raised hand appears
+            let (rl, rr) = (
+                rig.left.project(raised).unwrap(),
+                rig.right.project(raised).unwrap(),
+            );
+            let mut head_l = l[0];
+            let mut head_r = r[0];
+            head_l.id = 5;
+            head_r.id = 15;
+            let ls = [head_l, l[1], hyp(6, rl, 3.0)];
+            let rs = [head_r, r[1], hyp(16, rr, 3.0)];
+            let out = loc.update(&rig, &ls, &rs, None, 0.0, &mut rng);
+            out.targets[Target::Head as usize].unwrap().ids
+        };
+        assert_eq!(
+            run(0, 1),
+            [6, 16],
+            "off: the highest object, the raised hand"
+        );
+        assert_eq!(
+            run(5, 1),
+            [5, 15],
+            "remembered: the face near the head's last place"
+        );
+        assert_eq!(run(5, 5), [5, 15], "remembered for 5 frames");
+        assert_eq!(run(5, 6), [6, 16], "forgotten after 5 frames");
+        // a head located two frames in a row is remembered for two frames, not three
+        let p = LocateParams {
+            head_memory_frames: 5,
+            ..Default::default()
+        };
+        let mut loc = Locator::new(p);
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+        let (l, r) = hyps(&rig, &pts, 0.0);
+        for _ in 0..2 {
+            loc.update(&rig, &l[..2], &r[..2], None, 0.0, &mut rng);
+        }
+        for _ in 0..3 {
+            loc.update(&rig, &l[1..2], &r[1..2], None, 0.0, &mut rng);
+        }
+        let (rl, rr) = (
+            rig.left.project(raised).unwrap(),
+            rig.right.project(raised).unwrap(),
+        );
+        let (mut head_l, mut head_r) = (l[0], r[0]);
+        (head_l.id, head_r.id) = (5, 15);
+        let ls = [head_l, l[1], hyp(6, rl, 3.0)];
+        let rs = [head_r, r[1], hyp(16, rr, 3.0)];
+        let out = loc.update(&rig, &ls, &rs, None, 0.0, &mut rng);
+        assert_eq!(out.targets[Target::Head as usize].unwrap().ids, [6, 16]);
     }
 
     /// Two skin-probability images with discs at the targets' true (sub-pixel) projections.

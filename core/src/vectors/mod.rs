@@ -41,7 +41,7 @@ pub const MAGIC: [u8; 4] = *b"GCVT";
 /// Format version of the vector file (7: the front end's `recapture`; 6: its
 /// `min_support_px` and the tracker parameters' new fields; 5: skin models carry their
 /// luminance bands; see CHANGELOG.md).
-pub const VERSION: u16 = 8;
+pub const VERSION: u16 = 9;
 /// Header size in bytes.
 pub const HEADER_LEN: usize = 20;
 /// Record header size in bytes.

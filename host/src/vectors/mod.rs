@@ -449,8 +449,8 @@ fn tracker_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::
     })?;
     // the measured options that are not defaults: support ellipses of at least 6 px, the
     // hand's end of an elongated skin object triangulated from both ends, recapture, pairs of
-    // like size, the head's step limit, the hands' colour; and the thesis's pairing (no depth
-    // gate) and hands never shared
+    // like size, a looser step limit on the head without its memory, the hands' colour; and
+    // the thesis's pairing (no depth gate) and hands never shared
     let mut options = params;
     options.frontend.track.min_support_px = 6.0;
     options.frontend.track.recapture = 1.5;
@@ -459,6 +459,7 @@ fn tracker_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::
     options.locate.hand_chroma_max = 12.0;
     options.locate.max_area_ratio = 2.0;
     options.locate.head_max_step_mm = 100.0;
+    options.locate.head_memory_frames = 0;
     options.locate.max_depth_from_head_mm = 0.0;
     options.locate.share_hands_mm = 0.0;
     b.add(Group::Tracker, |wr| {
