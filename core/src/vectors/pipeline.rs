@@ -36,8 +36,12 @@ pub fn encode_pipeline(
     size: (u16, u16),
     frames: &[(&[u8], &[u8])],
 ) -> Result<(), VectorError> {
-    recog::encode_settings(w, settings, nets)?;
-    tracker::encode_tracker(w, rig, params, skin, size.0, size.1, frames)
+    let n = u32::try_from(frames.len()).map_err(|_| VectorError::BadInput)?;
+    encode_pipeline_header(w, settings, nets, rig, params, skin, size, n)?;
+    frames.iter().try_for_each(|(l, r)| {
+        w.bytes(l)?;
+        w.bytes(r)
+    })
 }
 
 /// Encodes a `pipeline` input up to its frames (the header of a streamed sequence,

@@ -252,6 +252,20 @@ pub fn write<F: Write>(
     })
 }
 
+/// Stereo frames held in memory as an [`Input`]'s supplier, in order.
+pub fn from_memory(
+    frames: &[super::StereoFrame],
+) -> impl FnMut(&mut Vec<u8>, &mut Vec<u8>) -> Result<bool> + '_ {
+    let mut it = frames.iter();
+    move |a: &mut Vec<u8>, b: &mut Vec<u8>| {
+        Ok(it.next().is_some_and(|(l, r)| {
+            a.clone_from(l);
+            b.clone_from(r);
+            true
+        }))
+    }
+}
+
 /// The vectors' tracker scene (14 stereo 160x120 frames, [`super::tracker_scene`]) through the
 /// bundled model — every ensemble member of every role — as a `.gcs` held in memory, with
 /// what was written and the bytes of one stereo frame. What the tests damage and check.
@@ -261,14 +275,7 @@ pub fn tracker_scene_sequence() -> Result<(Vec<u8>, Written, usize)> {
     let model = Model::load(&dir)?;
     let (settings, blobs) = camera_model_nets(&model, &dir, false)?;
     let nets: Vec<_> = blobs.iter().map(|(r, b)| (*r, b.as_slice())).collect();
-    let mut it = frames.iter();
-    let mut next = |a: &mut Vec<u8>, b: &mut Vec<u8>| -> Result<bool> {
-        Ok(it.next().is_some_and(|(l, r)| {
-            a.clone_from(l);
-            b.clone_from(r);
-            true
-        }))
-    };
+    let mut next = from_memory(&frames);
     let input = Input {
         next: &mut next,
         name: "the tracker scene",
@@ -389,14 +396,7 @@ mod tests {
         let (rig, skin, frames) = crate::vectors::tracker_scene().unwrap();
         let (settings, blobs) = crate::vectors::bundled_member_nets().unwrap();
         let nets: Vec<_> = blobs.iter().map(|(r, b)| (*r, b.as_slice())).collect();
-        let mut it = frames.iter().take(3);
-        let mut next = |a: &mut Vec<u8>, b: &mut Vec<u8>| -> Result<bool> {
-            Ok(it.next().is_some_and(|(l, r)| {
-                a.clone_from(l);
-                b.clone_from(r);
-                true
-            }))
-        };
+        let mut next = from_memory(&frames[..3]);
         let input = Input {
             next: &mut next,
             name: "scene/short",
