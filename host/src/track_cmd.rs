@@ -352,6 +352,12 @@ pub fn handle(a: &Args) -> Result<()> {
                     })
                     .collect();
                 println!("by what the truth shows of each hand: {}", by.join("; "));
+                let on: Vec<String> = crate::tracker::eval::LocatedOn::ALL
+                    .iter()
+                    .filter_map(|k| r.located_on.get(k.key()).map(|f| (k.key(), f)))
+                    .map(|(k, f)| format!("{k} {:.1} %", 100.0 * f))
+                    .collect();
+                println!("located hands lie on: {}", on.join(", "));
                 let reacquired = if r.reacquire_frames.is_nan() {
                     "no dropped frames".to_string()
                 } else {

@@ -187,6 +187,98 @@ pub struct TrackReport {
     /// The wrist error and hands found by what the truth shows of each hand
     /// ([`Condition::key`] → its report).
     pub conditions: std::collections::BTreeMap<&'static str, ConditionReport>,
+    /// Where the located hands lie, as fractions of the scored hands (two per scored frame):
+    /// [`LocatedOn::key`] → fraction; the keys sum to 1.
+    pub located_on: std::collections::BTreeMap<&'static str, f64>,
+}
+
+/// Where a located hand lies against the truth: what it was taken on. The first of these
+/// within [`FOUND_MM`] (own hand first), else the nearest within it, else `elsewhere`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LocatedOn {
+    /// Its own hand (a hand found).
+    OwnHand,
+    /// Its own forearm (the elbow–wrist segment): a bare forearm's skin joined to the hand.
+    OwnForearm,
+    /// The other hand.
+    OtherHand,
+    /// The other arm's forearm.
+    OtherForearm,
+    /// The head.
+    Head,
+    /// Nothing of the person within [`FOUND_MM`] (clothes, the room).
+    Elsewhere,
+    /// Not located.
+    Missing,
+}
+
+impl LocatedOn {
+    /// Every place, in report order.
+    pub const ALL: [LocatedOn; 7] = [
+        LocatedOn::OwnHand,
+        LocatedOn::OwnForearm,
+        LocatedOn::OtherHand,
+        LocatedOn::OtherForearm,
+        LocatedOn::Head,
+        LocatedOn::Elsewhere,
+        LocatedOn::Missing,
+    ];
+    /// Its JSON key.
+    pub const fn key(self) -> &'static str {
+        match self {
+            LocatedOn::OwnHand => "own_hand",
+            LocatedOn::OwnForearm => "own_forearm",
+            LocatedOn::OtherHand => "other_hand",
+            LocatedOn::OtherForearm => "other_forearm",
+            LocatedOn::Head => "head",
+            LocatedOn::Elsewhere => "elsewhere",
+            LocatedOn::Missing => "missing",
+        }
+    }
+
+    /// Classifies the located hand `x` of arm `side` (0 left, 1 right) against the truth
+    /// joints `j` (the truth files' names).
+    pub fn of(x: Option<Vec3>, side: usize, j: &TruthJoints) -> LocatedOn {
+        let Some(x) = x else {
+            return LocatedOn::Missing;
+        };
+        let names = ["left", "right"];
+        let (own, other) = (names[side], names[1 - side]);
+        let at = |k: String| j.get(&k).map(|v| Vec3::from_array(*v));
+        let point = |k: String| at(k).map(|p| x.sub(p).norm());
+        let forearm = |arm: &str| -> Option<f32> {
+            let (e, w) = (at(format!("elbow_{arm}"))?, at(format!("wrist_{arm}"))?);
+            Some(segment_distance(x, e, w))
+        };
+        if point(format!("hand_{own}")).is_some_and(|d| d <= FOUND_MM) {
+            return LocatedOn::OwnHand;
+        }
+        [
+            (LocatedOn::OwnForearm, forearm(own)),
+            (LocatedOn::OtherHand, point(format!("hand_{other}"))),
+            (LocatedOn::OtherForearm, forearm(other)),
+            (LocatedOn::Head, point("head".to_string())),
+        ]
+        .into_iter()
+        .filter_map(|(k, d)| d.filter(|d| *d <= FOUND_MM).map(|d| (d, k)))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or(LocatedOn::Elsewhere, |(_, k)| k)
+    }
+}
+
+/// The truth's joints of one frame, by name, mm.
+pub type TruthJoints = std::collections::BTreeMap<String, [f32; 3]>;
+
+/// Distance from `x` to the segment `a`–`b`.
+fn segment_distance(x: Vec3, a: Vec3, b: Vec3) -> f32 {
+    let ab = b.sub(a);
+    let len2 = ab.dot(ab);
+    let t = if len2 > 0.0 {
+        (x.sub(a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    x.sub(a.add(ab.scale(t))).norm()
 }
 
 /// A located hand this close to its truth counts as found ([`TrackReport::hands_found`]), mm.
@@ -222,6 +314,8 @@ struct Errors {
     /// Per [`Condition`] (indexed by it, [`Condition::ALL`] order): wrist errors and hands
     /// found.
     by_condition: [(Vec<f64>, usize); 4],
+    /// Scored hands per [`LocatedOn`] ([`LocatedOn::ALL`] order).
+    located_on: [usize; 7],
     converge: Vec<f64>,
     reacquire: Vec<f64>,
     frames: usize,
@@ -401,6 +495,8 @@ fn score_sequence<const K: usize, const C: usize, const L: usize>(
             .into_iter()
             .enumerate()
             {
+                let on = LocatedOn::of(out.located.position(t), side, j);
+                e.located_on[on as usize] += 1;
                 let slot = &mut e.by_condition[Condition::of(tr, side) as usize];
                 slot.0.push(we[side]);
                 let truth = Vec3::from_array(j[name]);
@@ -494,6 +590,11 @@ pub fn eval(
                     },
                 )
             })
+            .collect(),
+        located_on: LocatedOn::ALL
+            .iter()
+            .zip(e.located_on)
+            .map(|(k, n)| (k.key(), n as f64 / (2 * e.head.len()).max(1) as f64))
             .collect(),
     })
 }
@@ -631,4 +732,34 @@ pub fn run_to_files(
         }
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_located_hand_is_classed_by_the_part_of_the_person_it_lies_on() {
+        let mut j = TruthJoints::new();
+        for (k, v) in [
+            ("head", [0.0, -600.0, 2500.0]),
+            ("elbow_left", [250.0, -200.0, 2500.0]),
+            ("wrist_left", [250.0, 100.0, 2500.0]),
+            ("hand_left", [250.0, 180.0, 2500.0]),
+            ("elbow_right", [-250.0, -200.0, 2500.0]),
+            ("wrist_right", [-250.0, 100.0, 2500.0]),
+            ("hand_right", [-250.0, 180.0, 2500.0]),
+        ] {
+            j.insert(k.to_string(), v);
+        }
+        let of = |x: [f32; 3], side| LocatedOn::of(Some(Vec3::from_array(x)), side, &j);
+        assert_eq!(of([250.0, 150.0, 2550.0], 0), LocatedOn::OwnHand);
+        // mid-forearm, 330 mm from the hand: on the forearm, not found
+        assert_eq!(of([250.0, -150.0, 2500.0], 0), LocatedOn::OwnForearm);
+        assert_eq!(of([-250.0, 180.0, 2500.0], 0), LocatedOn::OtherHand);
+        assert_eq!(of([-250.0, -150.0, 2500.0], 0), LocatedOn::OtherForearm);
+        assert_eq!(of([0.0, -600.0, 2450.0], 1), LocatedOn::Head);
+        assert_eq!(of([0.0, 600.0, 2500.0], 1), LocatedOn::Elsewhere);
+        assert_eq!(LocatedOn::of(None, 1, &j), LocatedOn::Missing);
+    }
 }
