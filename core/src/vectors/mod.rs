@@ -756,8 +756,12 @@ mod tests {
             VectorError::Truncated
         );
         let mut v = FILE.to_vec();
-        v[4] = 9;
-        assert_eq!(VectorFile::parse(&v).unwrap_err(), VectorError::Version(9));
+        let other = VERSION + 1;
+        v[4..6].copy_from_slice(&other.to_le_bytes());
+        assert_eq!(
+            VectorFile::parse(&v).unwrap_err(),
+            VectorError::Version(other)
+        );
         // one flipped bit of the last expected output byte: the checksum refuses the file
         let mut v = FILE.to_vec();
         let last = v.len() - 1;
