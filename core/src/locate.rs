@@ -823,10 +823,11 @@ impl Locator {
                 *c = Some(k);
             }
         }
-        // where the head was: last frame, or while remembered, when it was last located
+        // where the head was: last frame, or while remembered (the memory is dropped once
+        // it runs out), when it was last located
         let (head_prev, missed) = match (last[0], self.head_memory) {
             (Some(x), _) => (Some(x), 0),
-            (None, Some((x, m, seen))) if m <= p.head_memory_frames.min(seen) => (Some(x), m),
+            (None, Some((x, m, _))) => (Some(x), m),
             _ => (None, 0),
         };
         // a head does not fly: one that moved farther across the camera's ray than a head moves
@@ -1577,7 +1578,8 @@ mod tests {
         let pts = person();
         // a raised right hand, higher than the head and beside it
         let raised = pts[0].add(Vec3::new(-250.0, -350.0, -100.0));
-        let run = |head_memory_frames: u32, missed: usize| {
+        // the head seen `seen` frames in a row, then missed `missed` frames
+        let run = |head_memory_frames: u32, seen: usize, missed: usize| {
             let p = LocateParams {
                 head_memory_frames,
                 ..Default::default()
@@ -1585,8 +1587,8 @@ mod tests {
             let mut loc = Locator::new(p);
             let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
             let (l, r) = hyps(&rig, &pts, 0.0);
-            // the head and the left hand, ten frames
-            for _ in 0..10 {
+            // the head and the left hand
+            for _ in 0..seen {
                 loc.update(&rig, &l[..2], &r[..2], None, 0.0, &mut rng);
             }
             // the head's hypotheses are gone for `missed` frames
@@ -1608,41 +1610,20 @@ mod tests {
             out.targets[Target::Head as usize].unwrap().ids
         };
         assert_eq!(
-            run(0, 1),
+            run(0, 10, 1),
             [6, 16],
             "off: the highest object, the raised hand"
         );
         assert_eq!(
-            run(5, 1),
+            run(5, 10, 1),
             [5, 15],
             "remembered: the face near the head's last place"
         );
-        assert_eq!(run(5, 5), [5, 15], "remembered for 5 frames");
-        assert_eq!(run(5, 6), [6, 16], "forgotten after 5 frames");
+        assert_eq!(run(5, 10, 5), [5, 15], "remembered for 5 frames");
+        assert_eq!(run(5, 10, 6), [6, 16], "forgotten after 5 frames");
         // a head located two frames in a row is remembered for two frames, not three
-        let p = LocateParams {
-            head_memory_frames: 5,
-            ..Default::default()
-        };
-        let mut loc = Locator::new(p);
-        let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
-        let (l, r) = hyps(&rig, &pts, 0.0);
-        for _ in 0..2 {
-            loc.update(&rig, &l[..2], &r[..2], None, 0.0, &mut rng);
-        }
-        for _ in 0..3 {
-            loc.update(&rig, &l[1..2], &r[1..2], None, 0.0, &mut rng);
-        }
-        let (rl, rr) = (
-            rig.left.project(raised).unwrap(),
-            rig.right.project(raised).unwrap(),
-        );
-        let (mut head_l, mut head_r) = (l[0], r[0]);
-        (head_l.id, head_r.id) = (5, 15);
-        let ls = [head_l, l[1], hyp(6, rl, 3.0)];
-        let rs = [head_r, r[1], hyp(16, rr, 3.0)];
-        let out = loc.update(&rig, &ls, &rs, None, 0.0, &mut rng);
-        assert_eq!(out.targets[Target::Head as usize].unwrap().ids, [6, 16]);
+        assert_eq!(run(5, 2, 2), [5, 15]);
+        assert_eq!(run(5, 2, 3), [6, 16]);
     }
 
     /// Two skin-probability images with discs at the targets' true (sub-pixel) projections.

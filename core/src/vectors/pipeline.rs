@@ -38,10 +38,7 @@ pub fn encode_pipeline(
 ) -> Result<(), VectorError> {
     let n = u32::try_from(frames.len()).map_err(|_| VectorError::BadInput)?;
     encode_pipeline_header(w, settings, nets, rig, params, skin, size, n)?;
-    frames.iter().try_for_each(|(l, r)| {
-        w.bytes(l)?;
-        w.bytes(r)
-    })
+    tracker::encode_frames(w, frames)
 }
 
 /// Encodes a `pipeline` input up to its frames (the header of a streamed sequence,

@@ -19,6 +19,7 @@
 //! byte, holding one stereo frame at a time.
 
 use super::pipeline::{self, BoardPipeline};
+use super::tracker;
 use super::{Reader, VectorError, Work, Writer};
 
 /// First bytes of a `.gcs` file.
@@ -53,22 +54,14 @@ impl<S: Stream> pipeline::Frames for Streamed<'_, '_, S> {
         _r: &mut Reader<'_>,
         _w: &mut Writer<'_>,
     ) -> Result<u32, VectorError> {
-        let len = 2 * usize::from(width) * usize::from(height);
-        let frame = self
-            .frame
-            .get_mut(..2 * len)
-            .ok_or(VectorError::WorkTooSmall)?;
+        let len = 4 * usize::from(width) * usize::from(height);
+        let frame = self.frame.get_mut(..len).ok_or(VectorError::WorkTooSmall)?;
         for i in 0..frames {
             self.stream.next_frame(frame)?;
-            let (l, r) = frame.split_at(len);
-            let bad = |_| VectorError::BadInput;
-            let left = crate::image::YuyvFrame::packed(l, width, height).map_err(bad)?;
-            let right = crate::image::YuyvFrame::packed(r, width, height).map_err(bad)?;
+            let (left, right) = tracker::next_pair(&mut Reader::new(frame), (width, height))?;
             let mut w = Writer::new(self.out);
             let event = pipeline::push_frame(pipeline, &left, &right, &mut w)?;
-            let n = w.len();
-            self.stream
-                .record(i, self.out.get(..n).unwrap_or(&[]), event)?;
+            self.stream.record(i, w.written(), event)?;
         }
         Ok(frames)
     }
@@ -161,7 +154,7 @@ pub struct Checked {
 impl Checked {
     /// True when the status and every frame's record are identical.
     pub fn all_identical(&self) -> bool {
-        self.status_identical && self.identical == self.frames && self.first_mismatch.is_none()
+        self.status_identical && self.identical == self.frames
     }
 }
 

@@ -61,11 +61,19 @@ pub fn encode_tracker(
 ) -> Result<(), VectorError> {
     let n = u32::try_from(frames.len()).map_err(|_| VectorError::BadInput)?;
     encode_tracker_header(w, rig, params, skin, width, height, n)?;
-    for (l, r) in frames {
+    encode_frames(w, frames)
+}
+
+/// Encodes the stereo frames that follow a `tracker` (or `pipeline`) input's header: each
+/// left then right YUYV frame.
+pub(super) fn encode_frames(
+    w: &mut Writer<'_>,
+    frames: &[(&[u8], &[u8])],
+) -> Result<(), VectorError> {
+    frames.iter().try_for_each(|(l, r)| {
         w.bytes(l)?;
-        w.bytes(r)?;
-    }
-    Ok(())
+        w.bytes(r)
+    })
 }
 
 /// Encodes a `tracker` input up to its frames: everything but the `frames` stereo frames that

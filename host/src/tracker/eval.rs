@@ -242,22 +242,24 @@ impl LocatedOn {
         let Some(x) = x else {
             return LocatedOn::Missing;
         };
-        let names = ["left", "right"];
-        let (own, other) = (names[side], names[1 - side]);
-        let at = |k: String| j.get(&k).map(|v| Vec3::from_array(*v));
-        let point = |k: String| at(k).map(|p| x.sub(p).norm());
-        let forearm = |arm: &str| -> Option<f32> {
-            let (e, w) = (at(format!("elbow_{arm}"))?, at(format!("wrist_{arm}"))?);
-            Some(segment_distance(x, e, w))
-        };
-        if point(format!("hand_{own}")).is_some_and(|d| d <= FOUND_MM) {
+        // (hand, elbow, wrist) of the left and the right arm
+        const ARMS: [[&str; 3]; 2] = [
+            ["hand_left", "elbow_left", "wrist_left"],
+            ["hand_right", "elbow_right", "wrist_right"],
+        ];
+        let (own, other) = (ARMS[side], ARMS[1 - side]);
+        let at = |k: &str| j.get(k).map(|v| Vec3::from_array(*v));
+        let point = |k: &str| at(k).map(|p| x.sub(p).norm());
+        let forearm =
+            |arm: [&str; 3]| -> Option<f32> { Some(segment_distance(x, at(arm[1])?, at(arm[2])?)) };
+        if point(own[0]).is_some_and(|d| d <= FOUND_MM) {
             return LocatedOn::OwnHand;
         }
         [
             (LocatedOn::OwnForearm, forearm(own)),
-            (LocatedOn::OtherHand, point(format!("hand_{other}"))),
+            (LocatedOn::OtherHand, point(other[0])),
             (LocatedOn::OtherForearm, forearm(other)),
-            (LocatedOn::Head, point("head".to_string())),
+            (LocatedOn::Head, point("head")),
         ]
         .into_iter()
         .filter_map(|(k, d)| d.filter(|d| *d <= FOUND_MM).map(|d| (d, k)))
