@@ -169,6 +169,22 @@ pub struct LocateParams {
     /// in chroma units of 0–255 (0 = off, the thesis). The skin model, trained on everybody's
     /// skin, passes skin-coloured clothes; one person's hands and face have one colour.
     pub hand_chroma_max: f32,
+    /// A hand at the head ([`Method::Stereo`]): a hand that finds no object of its own while
+    /// its last place lies within this distance of the head's object takes the head's object,
+    /// mm (400; 0 = off, the thesis, which loses it). A hand held to the face (goggles, hands
+    /// on the head) or before it is one skin object with the face in both cameras. While the
+    /// head itself is missed but remembered ([`LocateParams::head_memory_frames`]), a hand that
+    /// was at it keeps its last place, unlocated, to take the head's object again.
+    pub hand_at_head_mm: f32,
+    /// Most frames in a row a hand takes the head's object ([`LocateParams::hand_at_head_mm`])
+    /// before it counts as lost (90): a hand that went behind the head must not stay on it for
+    /// ever.
+    pub hand_at_head_max_frames: u32,
+    /// How far in front of the head's skin (its triangulated object, toward the camera) a hand
+    /// at the head ([`LocateParams::hand_at_head_mm`]) is put, mm (80): a hand held to the face
+    /// lies before it. While a hand is at the head, the head's depth does not follow a jump
+    /// toward the camera (the hands before the face, not the face, moved).
+    pub hand_at_head_front_mm: f32,
 }
 
 /// A locator parameter outside its range.
@@ -193,7 +209,7 @@ impl LocateParams {
     /// Checks every field's range (NaN is never in range).
     pub fn validate(&self) -> Result<(), BadLocateParameter> {
         let fin = |v: f32, lo: f32, hi: f32| v.is_finite() && v >= lo && v <= hi;
-        let checks: [(bool, &'static str, &'static str); 28] = [
+        let checks: [(bool, &'static str, &'static str); 31] = [
             (self.min_age <= 1000, "min_age", "0..=1000"),
             (self.min_hypotheses <= 64, "min_hypotheses", "0..=64"),
             (
@@ -310,6 +326,21 @@ impl LocateParams {
                 "hand_chroma_max",
                 "in [0, 255] chroma units",
             ),
+            (
+                fin(self.hand_at_head_mm, 0.0, 1e4),
+                "hand_at_head_mm",
+                "in [0, 10000] mm",
+            ),
+            (
+                self.hand_at_head_max_frames <= 100_000,
+                "hand_at_head_max_frames",
+                "0..=100000",
+            ),
+            (
+                fin(self.hand_at_head_front_mm, -1e3, 1e3),
+                "hand_at_head_front_mm",
+                "in [-1000, 1000] mm",
+            ),
         ];
         match checks.iter().find(|c| !c.0) {
             Some(&(_, name, range)) => Err(BadLocateParameter { name, range }),
@@ -359,6 +390,9 @@ impl Default for LocateParams {
             head_max_step_mm: 60.0,
             head_memory_frames: 30,
             hand_chroma_max: 0.0,
+            hand_at_head_mm: 400.0,
+            hand_at_head_max_frames: 90,
+            hand_at_head_front_mm: 80.0,
         }
     }
 }
@@ -424,6 +458,8 @@ pub struct Locator {
     last: [Option<Vec3>; 3],
     /// Frames in a row each hand has shared the other hand's object.
     shared: [u32; 3],
+    /// Frames in a row each hand has taken the head's object.
+    at_head: [u32; 3],
     /// Frames in a row the head has been located.
     head_frames: u32,
     /// The head's mean chroma (`U`, `V`) where it was last located.
@@ -656,6 +692,15 @@ fn beside(rig: &StereoRig, head: Vec3, x: Vec3) -> f32 {
     }
 }
 
+/// How far behind its located skin a target's centre lies along the ray, mm.
+fn target_offset(p: &LocateParams, t: usize) -> f32 {
+    if t == Target::Head as usize {
+        p.head_offset_mm
+    } else {
+        p.hand_offset_mm
+    }
+}
+
 /// Whether a world point lies in the room volume.
 fn in_room(rig: &StereoRig, p: &LocateParams, x: Vec3) -> bool {
     let floor = rig.left_height_above_floor_mm;
@@ -675,6 +720,7 @@ impl Locator {
             jumps: [0; 3],
             last: [None; 3],
             shared: [0; 3],
+            at_head: [0; 3],
             head_frames: 0,
             head_chroma: None,
             head_memory: None,
@@ -691,6 +737,7 @@ impl Locator {
         self.depth = [None; 3];
         self.last = [None; 3];
         self.shared = [0; 3];
+        self.at_head = [0; 3];
         self.head_frames = 0;
         self.head_chroma = None;
         self.head_memory = None;
@@ -804,14 +851,15 @@ impl Locator {
         let mut chosen: [Option<usize>; 3] = [None; 3];
         // targets kept by their hypotheses, then by nearness to their last place
         let last: [Option<Vec3>; 3] = core::array::from_fn(|t| self.last[t]);
-        for (t, ((c, &[il, ir]), &shared)) in chosen
+        for (t, (((c, &[il, ir]), &shared), &at_head)) in chosen
             .iter_mut()
             .zip(&self.ids)
             .zip(&self.shared)
+            .zip(&self.at_head)
             .enumerate()
         {
-            // a hand sharing the other's object does not claim it by its ids
-            if il == 0 || shared > 0 {
+            // a hand sharing the other's object or the head's does not claim it by its ids
+            if il == 0 || shared > 0 || at_head > 0 {
                 continue;
             }
             if let Some(k) = objects.iter().position(|o| {
@@ -987,6 +1035,37 @@ impl Locator {
         for t in [1, 2] {
             self.shared[t] = if sharing[t] { self.shared[t] + 1 } else { 0 };
         }
+        // a hand at the head: a hand still without an object whose last place lies near the
+        // head takes the head's object, its skin merged with the face's (`at_head`); while the
+        // head itself is missed but remembered, a hand that was at it keeps its last place
+        // unlocated (`held`), to take the head's object again
+        let mut at_head = [false; 3];
+        let mut held = [false; 3];
+        if p.hand_at_head_mm > 0.0 {
+            for t in [1, 2] {
+                if chosen[t].is_some() || self.at_head[t] >= p.hand_at_head_max_frames {
+                    continue;
+                }
+                match chosen[0] {
+                    Some(kh) => {
+                        if last[t]
+                            .is_some_and(|prev| prev.sub(objects[kh].2).norm() <= p.hand_at_head_mm)
+                        {
+                            chosen[t] = Some(kh);
+                            at_head[t] = true;
+                        }
+                    }
+                    None => held[t] = self.at_head[t] > 0 && self.head_memory.is_some(),
+                }
+            }
+        }
+        for t in [1, 2] {
+            self.at_head[t] = if at_head[t] || held[t] {
+                self.at_head[t] + 1
+            } else {
+                0
+            };
+        }
         if let Some(c) = chosen[0].and_then(chroma) {
             self.head_chroma = Some(c);
         }
@@ -1004,7 +1083,9 @@ impl Locator {
         for t in 0..3 {
             let Some(k) = chosen[t] else {
                 self.ids[t] = [0; 2];
-                self.last[t] = None;
+                if !held[t] {
+                    self.last[t] = None;
+                }
                 self.depth[t] = None;
                 continue;
             };
@@ -1070,7 +1151,17 @@ impl Locator {
                     ))
                 }
             };
-            let x = self.settle(t, rig, x);
+            let x = if at_head[t] {
+                self.settle_at(t, rig, x, -p.hand_at_head_front_mm, false)
+            } else {
+                self.settle_at(
+                    t,
+                    rig,
+                    x,
+                    target_offset(&p, t),
+                    t == 0 && at_head[1..].contains(&true),
+                )
+            };
             self.last[t] = Some(x);
             if t == Target::Head as usize {
                 // remembered for as long as it was seen in a row, at most head_memory_frames:
@@ -1121,7 +1212,8 @@ impl Locator {
                 [Some(a), Some(b)] => self.particles(t, rig, a, b, rng),
                 _ => (None, f32::INFINITY),
             };
-            let position_mm = position_mm.map(|x| self.settle(t, rig, x));
+            let offset = target_offset(&p, t);
+            let position_mm = position_mm.map(|x| self.settle_at(t, rig, x, offset, false));
             out.targets[t] = Some(Seen {
                 ids,
                 pixels,
@@ -1132,18 +1224,21 @@ impl Locator {
         out
     }
 
-    /// A located point moved back along the left camera's ray to the target's centre, its
-    /// depth along the ray smoothed over the frames.
-    fn settle(&mut self, t: usize, rig: &StereoRig, x: Vec3) -> Vec3 {
+    /// A located point moved `offset` mm back along the left camera's ray (to the target's
+    /// centre), its depth along the ray smoothed over the frames; `hold_nearer` keeps the
+    /// depth from jumping toward the camera.
+    fn settle_at(
+        &mut self,
+        t: usize,
+        rig: &StereoRig,
+        x: Vec3,
+        offset: f32,
+        hold_nearer: bool,
+    ) -> Vec3 {
         let p = self.params;
         let o = rig.left.centre_mm();
         let Some(dir) = x.sub(o).normalized() else {
             return x;
-        };
-        let offset = if t == Target::Head as usize {
-            p.head_offset_mm
-        } else {
-            p.hand_offset_mm
         };
         let d = x.sub(o).norm() + offset;
         let a = if t == Target::Head as usize {
@@ -1159,6 +1254,8 @@ impl Locator {
                 self.jumps[t] += 1;
                 prev
             }
+            // … and one toward the camera not at all while a hand is before the face
+            Some(prev) if hold_nearer && prev - d > p.depth_jump_mm => prev,
             Some(prev) => {
                 self.jumps[t] = 0;
                 a * prev + (1.0 - a) * d
@@ -1450,6 +1547,109 @@ mod tests {
         // shared for at most share_max_frames frames in a row
         assert!(run(250.0, 3).0.is_some());
         assert_eq!(run(250.0, 4).0, None);
+    }
+
+    #[test]
+    fn a_hand_held_to_the_face_takes_the_heads_object_in_front_of_it() {
+        let rig = rig();
+        let head = Vec3::new(50.0, -600.0, 2500.0);
+        let left = BodyFrame::new(0.0).left;
+        // the left hand 250 mm beside the face and 100 mm before it, then in the face's blob
+        let hand = head.add(left.scale(250.0)).add(Vec3::new(0.0, 0.0, -100.0));
+        let far = head
+            .add(left.scale(-350.0))
+            .add(Vec3::new(0.0, 450.0, -150.0));
+        let run = |hand_at_head_mm: f32, frames: usize, head_missed: bool| {
+            let p = LocateParams {
+                hand_at_head_mm,
+                hand_at_head_max_frames: 4,
+                hand_at_head_front_mm: 80.0,
+                min_hand_head_mm: 200.0,
+                ..Default::default()
+            };
+            let mut loc = Locator::new(p);
+            let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+            let (l, r) = hyps(&rig, &[head, hand, far], 0.0);
+            let first = loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            assert!(first.position(Target::LeftHand).is_some());
+            // the hand's skin joins the face's: the head's and the right hand's objects are left
+            let (l, r) = ([l[0], l[2]], [r[0], r[2]]);
+            let mut out = Located::default();
+            for f in 0..frames {
+                out = if head_missed && f == 1 {
+                    // a frame without the head's object: the hand waits for it
+                    loc.update(&rig, &l[1..], &r[1..], None, 0.0, &mut rng)
+                } else {
+                    loc.update(&rig, &l, &r, None, 0.0, &mut rng)
+                };
+            }
+            (out.position(Target::Head), out.position(Target::LeftHand))
+        };
+        let (h, lh) = run(400.0, 1, false);
+        let (h, lh) = (h.expect("the head"), lh.expect("the hand at the head"));
+        // on the head's ray, 80 mm before the face's skin (the head's centre is 40 behind it)
+        let o = rig.left.centre_mm();
+        let front = expected(&rig, head, -80.0);
+        assert!(lh.sub(front).norm() < 1.0, "{lh:?} {front:?}");
+        assert!(
+            (h.sub(o).norm() - lh.sub(o).norm() - 120.0).abs() < 1.0,
+            "{h:?} {lh:?}"
+        );
+        // off (the thesis): the hand is lost
+        assert_eq!(run(0.0, 1, false).1, None);
+        // a hand whose last place is farther from the head than hand_at_head_mm is lost
+        assert_eq!(run(200.0, 1, false).1, None);
+        // at the head for at most hand_at_head_max_frames frames in a row
+        assert!(run(400.0, 4, false).1.is_some());
+        assert_eq!(run(400.0, 5, false).1, None);
+        // a frame without the head (remembered): the hand is not located that frame, and
+        // takes the head's object again when the head is back
+        assert_eq!(run(400.0, 2, true).1, None);
+        assert!(run(400.0, 3, true).1.is_some());
+    }
+
+    #[test]
+    fn the_heads_depth_holds_while_a_hand_is_before_the_face() {
+        let rig = rig();
+        let head = Vec3::new(50.0, -600.0, 2500.0);
+        let left = BodyFrame::new(0.0).left;
+        let hand = head.add(left.scale(250.0)).add(Vec3::new(0.0, 0.0, -100.0));
+        let far = head
+            .add(left.scale(-350.0))
+            .add(Vec3::new(0.0, 450.0, -150.0));
+        // the hand joins the face's object, which then lies 300 mm nearer (the hand before the
+        // face) for 8 frames, beyond the 5 frames a depth jump is held off
+        let head_depth = |hand_at_head_mm: f32| {
+            let p = LocateParams {
+                hand_at_head_mm,
+                ..Default::default()
+            };
+            let mut loc = Locator::new(p);
+            let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+            let (l, r) = hyps(&rig, &[head, hand, far], 0.0);
+            loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            // along the left camera's ray: the face's place in the left image is unchanged
+            let near = expected(&rig, head, -300.0);
+            let (l, r) = hyps(&rig, &[near, hand, far], 0.0);
+            // the head keeps its hypotheses' ids
+            let (l, r) = ([l[0], l[2]], [r[0], r[2]]);
+            let mut out = Located::default();
+            for _ in 0..8 {
+                out = loc.update(&rig, &l, &r, None, 0.0, &mut rng);
+            }
+            let o = rig.left.centre_mm();
+            out.position(Target::Head).expect("the head").sub(o).norm()
+        };
+        let o = rig.left.centre_mm();
+        let at = expected(&rig, head, 40.0).sub(o).norm();
+        assert!(
+            (head_depth(400.0) - at).abs() < 1.0,
+            "{} {at}",
+            head_depth(400.0)
+        );
+        // without a hand at the head the jump is believed after 5 frames: one smoothed step
+        // (a tenth of the 300 mm) before it is held off again
+        assert!(head_depth(0.0) < at - 20.0, "{} {at}", head_depth(0.0));
     }
 
     #[test]

@@ -38,10 +38,8 @@ pub mod tracker;
 
 /// Magic bytes of a vector file.
 pub const MAGIC: [u8; 4] = *b"GCVT";
-/// Format version of the vector file (7: the front end's `recapture`; 6: its
-/// `min_support_px` and the tracker parameters' new fields; 5: skin models carry their
-/// luminance bands; see CHANGELOG.md).
-pub const VERSION: u16 = 9;
+/// Format version of the vector file (what each version changed: CHANGELOG.md).
+pub const VERSION: u16 = 10;
 /// Header size in bytes.
 pub const HEADER_LEN: usize = 20;
 /// Record header size in bytes.

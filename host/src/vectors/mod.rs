@@ -450,7 +450,7 @@ fn tracker_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::
     // the measured options that are not defaults: support ellipses of at least 6 px, the
     // hand's end of an elongated skin object triangulated from both ends, recapture, pairs of
     // like size, a looser step limit on the head without its memory, the hands' colour; and
-    // the thesis's pairing (no depth gate) and hands never shared
+    // the thesis's pairing (no depth gate), hands never shared and never at the head
     let mut options = params;
     options.frontend.track.min_support_px = 6.0;
     options.frontend.track.recapture = 1.5;
@@ -462,6 +462,7 @@ fn tracker_stage(b: &mut Builder, (rig, skin, frames): &StereoScene) -> anyhow::
     options.locate.head_memory_frames = 0;
     options.locate.max_depth_from_head_mm = 0.0;
     options.locate.share_hands_mm = 0.0;
+    options.locate.hand_at_head_mm = 0.0;
     b.add(Group::Tracker, |wr| {
         tracker::encode_tracker(wr, &rig, &options, &skin, w, h, &refs[..8])
     })?;
