@@ -1549,16 +1549,24 @@ mod tests {
         assert_eq!(run(250.0, 4).0, None);
     }
 
+    /// A head, the left hand 250 mm beside the face and 100 mm before it, and the right hand
+    /// away from both.
+    fn hand_by_the_face() -> [Vec3; 3] {
+        let head = Vec3::new(50.0, -600.0, 2500.0);
+        let left = BodyFrame::new(0.0).left;
+        [
+            head,
+            head.add(left.scale(250.0)).add(Vec3::new(0.0, 0.0, -100.0)),
+            head.add(left.scale(-350.0))
+                .add(Vec3::new(0.0, 450.0, -150.0)),
+        ]
+    }
+
     #[test]
     fn a_hand_held_to_the_face_takes_the_heads_object_in_front_of_it() {
         let rig = rig();
-        let head = Vec3::new(50.0, -600.0, 2500.0);
-        let left = BodyFrame::new(0.0).left;
-        // the left hand 250 mm beside the face and 100 mm before it, then in the face's blob
-        let hand = head.add(left.scale(250.0)).add(Vec3::new(0.0, 0.0, -100.0));
-        let far = head
-            .add(left.scale(-350.0))
-            .add(Vec3::new(0.0, 450.0, -150.0));
+        // the left hand by the face, then in the face's blob
+        let [head, hand, far] = hand_by_the_face();
         let run = |hand_at_head_mm: f32, frames: usize, head_missed: bool| {
             let p = LocateParams {
                 hand_at_head_mm,
@@ -1611,12 +1619,7 @@ mod tests {
     #[test]
     fn the_heads_depth_holds_while_a_hand_is_before_the_face() {
         let rig = rig();
-        let head = Vec3::new(50.0, -600.0, 2500.0);
-        let left = BodyFrame::new(0.0).left;
-        let hand = head.add(left.scale(250.0)).add(Vec3::new(0.0, 0.0, -100.0));
-        let far = head
-            .add(left.scale(-350.0))
-            .add(Vec3::new(0.0, 450.0, -150.0));
+        let [head, hand, far] = hand_by_the_face();
         // the hand joins the face's object, which then lies 300 mm nearer (the hand before the
         // face) for 8 frames, beyond the 5 frames a depth jump is held off
         let head_depth = |hand_at_head_mm: f32| {
