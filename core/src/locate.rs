@@ -174,7 +174,10 @@ pub struct LocateParams {
     /// mm (400; 0 = off, the thesis, which loses it). A hand held to the face (goggles, hands
     /// on the head) or before it is one skin object with the face in both cameras. While the
     /// head itself is missed but remembered ([`LocateParams::head_memory_frames`]), a hand that
-    /// was at it keeps its last place, unlocated, to take the head's object again.
+    /// was at it keeps its last place, unlocated, to take the head's object again; and while a
+    /// hand is at the head, the head's depth does not follow a jump of more than
+    /// [`LocateParams::depth_jump_mm`] toward the camera (the hands before the face moved, not
+    /// the face).
     pub hand_at_head_mm: f32,
     /// Most frames in a row a hand takes the head's object ([`LocateParams::hand_at_head_mm`])
     /// before it counts as lost (90): a hand that went behind the head must not stay on it for
@@ -182,8 +185,7 @@ pub struct LocateParams {
     pub hand_at_head_max_frames: u32,
     /// How far in front of the head's skin (its triangulated object, toward the camera) a hand
     /// at the head ([`LocateParams::hand_at_head_mm`]) is put, mm (80): a hand held to the face
-    /// lies before it. While a hand is at the head, the head's depth does not follow a jump
-    /// toward the camera (the hands before the face, not the face, moved).
+    /// lies before it.
     pub hand_at_head_front_mm: f32,
 }
 
