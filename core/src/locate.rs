@@ -1227,8 +1227,9 @@ impl Locator {
     }
 
     /// A located point moved `offset` mm back along the left camera's ray (to the target's
-    /// centre), its depth along the ray smoothed over the frames; `hold_nearer` keeps the
-    /// depth from jumping toward the camera.
+    /// centre), its depth along the ray smoothed over the frames; a jump of more than
+    /// [`LocateParams::depth_jump_mm`] is held off for 5 frames, and with `hold_nearer` one
+    /// toward the camera for as long as it is set.
     fn settle_at(
         &mut self,
         t: usize,
